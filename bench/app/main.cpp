@@ -1,0 +1,2 @@
+#include <cstdio>
+int main() { std::puts("nbv-bench: under construction"); return 0; }

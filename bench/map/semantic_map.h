@@ -1,0 +1,97 @@
+// The semantic occupancy map: per voxel an occupancy log-odds (eq. 3) and K class log-odds
+// against a pivot class (eqs. 8-10), in OctoMap's key space with OctoMap's ray traversal and
+// clamping, so it can be compared cell for cell with octomap::OcTree and exported as .ot.
+#pragma once
+
+#include <Eigen/Core>
+#include <cstdint>
+#include <functional>
+#include <memory>
+#include <span>
+#include <string>
+#include <vector>
+
+#include <nbv/sensor_model.h>
+#include <nbv/types.h>
+
+#include "map/voxel_key.h"
+
+namespace nbv {
+
+struct MapConfig {
+  double resolution = 0.4;
+  float occupied_threshold = 0.7f;  // P_occ: a voxel above it counts as occupied
+  float free_threshold = 0.5f;      // an observed voxel at or below it counts as free
+  ClassSet classes;
+  // Semantic log-odds (relative to the pivot) are clamped to +/- this value.
+  float semantic_clamp = 10.0f;
+};
+
+// One camera's measurement, in the world frame.
+struct ScanInput {
+  Vec3 origin = Vec3::Zero();
+  std::span<const Eigen::Vector3f> endpoints;  // measured surface points (returns only)
+  std::span<const float> hit_log_odds;         // per endpoint, from the sensor model
+  // Per endpoint class probabilities, row-major endpoints.size() × K; empty = no semantics.
+  std::span<const float> class_probs;
+  double max_range = 20.0;  // endpoints farther away are cut here and get no occupied update
+};
+
+// Sums over voxels inside some bounds.
+struct MapCounts {
+  std::size_t occupied = 0;
+  std::size_t free = 0;
+  std::size_t unknown = 0;  // never observed, or observed but neither free nor occupied
+  double entropy_binary = 0.0;  // sum of -p ln p - (1-p) ln(1-p), nats; unknown voxels count ln 2
+  double entropy_paper = 0.0;   // sum of -p ln p (eq. 14 as printed); unknown count 0.5 ln 2
+};
+
+class SemanticMap {
+ public:
+  explicit SemanticMap(const MapConfig& config);
+  ~SemanticMap();
+  SemanticMap(SemanticMap&&) noexcept;
+  SemanticMap& operator=(SemanticMap&&) noexcept;
+
+  const MapConfig& config() const { return config_; }
+  const KeyCoder& coder() const { return coder_; }
+  int numClasses() const { return config_.classes.size(); }
+
+  // Integrates one scan like octomap::OcTree::insertPointCloud: every voxel is updated at most
+  // once per scan; voxels with an endpoint get the hit update, the other voxels the rays cross get
+  // the miss update. Endpoint voxels fuse the mean class distribution of their rays.
+  void insertScan(const ScanInput& scan, const InverseModel& model);
+
+  VoxelState state(const VoxelKey& key) const;
+  // Class distribution of the voxel; false (and uniform) when it was never observed.
+  bool classProbabilities(const VoxelKey& key, std::span<float> out) const;
+  float occupancyLogOdds(const VoxelKey& key) const;  // 0 when unobserved
+
+  std::size_t observedCount() const;
+  std::uint64_t revision() const { return revision_; }
+
+  // Counts and entropies over every voxel whose centre lies inside the bounds.
+  MapCounts counts(const Bounds& bounds) const;
+
+  // Visits every observed voxel (unordered).
+  void forEachObserved(const std::function<void(const VoxelKey&, const VoxelState&)>& fn) const;
+
+  // Exports. `colours` has one RGB (0..1) per class. Files are written to a temporary name and
+  // renamed.
+  void writeOt(const std::string& path, const std::vector<Eigen::Vector3f>& colours) const;
+  void writePly(const std::string& path, const std::vector<Eigen::Vector3f>& colours) const;
+
+ private:
+  struct Storage;
+  MapConfig config_;
+  KeyCoder coder_;
+  std::unique_ptr<Storage> storage_;
+  std::uint64_t revision_ = 0;
+};
+
+// OctoMap's ray traversal (Amanatides-Woo, as in OcTreeBaseImpl::computeRayKeys): the keys of the
+// voxels from origin to end, excluding the end voxel. Returns false if either is out of range.
+bool computeRayKeys(const KeyCoder& coder, const Vec3& origin, const Vec3& end,
+                    std::vector<VoxelKey>& out);
+
+}  // namespace nbv

@@ -1,0 +1,46 @@
+include(GoogleTest)
+
+# One GoogleTest program per test file, so a suite can be built alone. A unit test named
+# <component>_<what>_test.cpp links only nbv_<component>; everything else links nbv_bench.
+function(nbv_test_suite dir)
+  file(GLOB _files CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/${dir}/*_test.cpp)
+  get_property(_plugins GLOBAL PROPERTY NBV_PLUGIN_TARGETS)
+  foreach(src ${_files})
+    get_filename_component(stem ${src} NAME_WE)
+    set(name ${dir}_${stem})
+    string(REGEX MATCH "^[a-z]+" component ${stem})
+    add_executable(${name} ${src})
+    target_compile_options(${name} PRIVATE ${NBV_WARNINGS})
+    if(dir STREQUAL "unit" AND TARGET nbv_${component})
+      target_link_libraries(${name} PRIVATE nbv_${component})
+    else()
+      target_link_libraries(${name} PRIVATE nbv_bench)
+      if(_plugins)
+        add_dependencies(${name} ${_plugins} nbv-bench)
+      endif()
+    endif()
+    target_include_directories(${name} PRIVATE ${PROJECT_SOURCE_DIR})
+    target_link_libraries(${name} PRIVATE GTest::gtest GTest::gtest_main)
+    target_compile_definitions(${name} PRIVATE
+      NBV_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+      NBV_BINARY_DIR="${PROJECT_BINARY_DIR}"
+      NBV_PLUGIN_DIR="${NBV_PLUGIN_OUTPUT_DIR}"
+      NBV_CLI="$<TARGET_FILE:nbv-bench>")
+    gtest_discover_tests(${name} WORKING_DIRECTORY ${PROJECT_BINARY_DIR}
+      PROPERTIES LABELS ${dir} DISCOVERY_TIMEOUT 60)
+  endforeach()
+endfunction()
+
+nbv_test_suite(unit)
+nbv_test_suite(conformance)
+nbv_test_suite(integration)
+
+# The out-of-tree plugin: installs the SDK to a scratch prefix, builds tests/sdk against it with
+# find_package(nbv_sdk), then loads the result with --plugin-dir in a short run.
+add_test(NAME sdk_out_of_tree_plugin
+  COMMAND ${CMAKE_COMMAND}
+    -DSOURCE_DIR=${PROJECT_SOURCE_DIR}
+    -DBINARY_DIR=${PROJECT_BINARY_DIR}
+    -DCLI=$<TARGET_FILE:nbv-bench>
+    -P ${CMAKE_CURRENT_SOURCE_DIR}/sdk/run_sdk_test.cmake)
+set_tests_properties(sdk_out_of_tree_plugin PROPERTIES LABELS sdk TIMEOUT 600)
