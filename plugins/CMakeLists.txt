@@ -1,6 +1,15 @@
 # One folder per plugin, grouped by kind. Each folder's CMakeLists calls nbv_bench_plugin().
 # nbv_bench_plugin(<name> <sources...>): an in-tree plugin, built into bin/plugins and installed.
+option(NBV_SKIP_INCOMPLETE_PLUGINS "Developer aid: skip plugin folders with missing sources" OFF)
 function(nbv_bench_plugin target)
+  if(NBV_SKIP_INCOMPLETE_PLUGINS)
+    foreach(src ${ARGN})
+      if(NOT EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${src})
+        message(WARNING "${target}: ${src} missing; plugin skipped")
+        return()
+      endif()
+    endforeach()
+  endif()
   nbv_add_plugin(${target} SOURCES ${ARGN} OUTPUT_DIR ${NBV_PLUGIN_OUTPUT_DIR})
   target_compile_options(${target} PRIVATE ${NBV_WARNINGS})
   install(TARGETS ${target} LIBRARY DESTINATION ${NBV_INSTALL_PLUGIN_DIR})

@@ -1,2 +1,56 @@
+// nbv-bench: a headless test bench for semantic next-best-view exploration with multi-camera UAVs.
+// Exit codes: 0 success, 1 a run failed, 2 bad input (config, scene, plugin, arguments).
+#include <CLI/CLI.hpp>
+
 #include <cstdio>
-int main() { std::puts("nbv-bench: under construction"); return 0; }
+#include <nbv/abi.h>
+#include <nbv/params.h>
+
+#include "app/commands.h"
+#include "loop/run_config.h"
+#include "plugin/plugin_registry.h"
+#include "scene/scene.h"
+
+int main(int argc, char** argv) {
+  CLI::App app{"nbv-bench: semantic next-best-view exploration bench for multi-camera UAVs"};
+  app.set_version_flag("--version", std::string("nbv-bench ") + NBV_VERSION + " (git " +
+                                        NBV_GIT_SHA + ", SDK " + NBV_SDK_VERSION + ")");
+  app.require_subcommand(1);
+  nbv::cli::Common common;
+  for (int i = 0; i < argc; ++i) common.command_line += (i ? " " : "") + std::string(argv[i]);
+  app.add_option("--plugin-dir", common.plugin_dirs, "extra folder to search for plugins (repeatable)")
+      ->type_name("DIR");
+  app.add_flag("-q,--quiet", common.quiet, "no progress output");
+
+  std::vector<std::pair<CLI::App*, nbv::cli::Action>> actions;
+  auto add = [&](nbv::cli::Action a) { actions.emplace_back(app.get_subcommands({}).back(), a); };
+  add(nbv::cli::addRunCommand(app, common));
+  add(nbv::cli::addPluginsCommand(app, common));
+
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    const int code = app.exit(e);
+    return code == 0 ? 0 : 2;
+  }
+  try {
+    for (auto& [sub, action] : actions)
+      if (sub->parsed()) return action();
+  } catch (const nbv::ConfigError& e) {
+    std::fprintf(stderr, "nbv-bench: error: %s\n", e.what());
+    return 2;
+  } catch (const nbv::ParamError& e) {
+    std::fprintf(stderr, "nbv-bench: error: %s\n", e.what());
+    return 2;
+  } catch (const nbv::SceneError& e) {
+    std::fprintf(stderr, "nbv-bench: error: %s\n", e.what());
+    return 2;
+  } catch (const nbv::PluginError& e) {
+    std::fprintf(stderr, "nbv-bench: error: %s\n", e.what());
+    return 2;
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "nbv-bench: error: %s\n", e.what());
+    return 1;
+  }
+  return 0;
+}

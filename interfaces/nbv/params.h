@@ -14,9 +14,11 @@
 #include <type_traits>
 #include <vector>
 
+#include "types.h"
+
 namespace nbv {
 
-class ParamError : public std::runtime_error {
+class NBV_SDK_API ParamError : public std::runtime_error {
  public:
   using std::runtime_error::runtime_error;
 };
@@ -132,8 +134,8 @@ class Params {
   template <typename T>
   T parseScalar(const std::string& key, const ParamValue& v, const std::string& s) const {
     if constexpr (std::is_same_v<T, bool>) {
-      if (s == "true" || s == "True" || s == "yes" || s == "1") return true;
-      if (s == "false" || s == "False" || s == "no" || s == "0") return false;
+      if (s == "true" || s == "True" || s == "yes") return true;
+      if (s == "false" || s == "False" || s == "no") return false;
       fail(key, v, "true or false");
     } else if constexpr (std::is_integral_v<T>) {
       long long x = 0;

@@ -1,0 +1,25 @@
+// Subcommands of the nbv-bench CLI. Each registers its options on the CLI11 app and returns the
+// action to run when it was chosen.
+#pragma once
+
+#include <CLI/CLI.hpp>
+
+#include <functional>
+#include <string>
+#include <vector>
+
+namespace nbv::cli {
+
+struct Common {
+  std::vector<std::string> plugin_dirs;
+  bool quiet = false;
+  std::string command_line;
+};
+
+using Action = std::function<int()>;
+
+Action addRunCommand(CLI::App& app, Common& common);
+Action addPluginsCommand(CLI::App& app, Common& common);
+
+
+}  // namespace nbv::cli

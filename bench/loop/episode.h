@@ -1,0 +1,51 @@
+// One episode: sense (all cameras) -> segment -> fuse -> plan -> act, until the step budget is
+// spent or the planner says there is nothing left to gain. The only place that knows every module.
+#pragma once
+
+#include <nlohmann/json.hpp>
+
+#include <functional>
+#include <memory>
+#include <string>
+
+#include "loop/run_config.h"
+#include "plugin/plugin_registry.h"
+
+namespace nbv {
+
+struct ProgressInfo {
+  int step = 0;
+  int steps = 0;
+  std::size_t occupied = 0;
+  double entropy = 0.0;
+  int collisions = 0;
+  double step_ms = 0.0;
+};
+
+struct EpisodeOptions {
+  std::string out_dir;          // required; created if missing
+  bool force = false;           // replace a previous run in out_dir
+  std::string command_line;     // for the manifest
+  std::function<void(const ProgressInfo&)> progress;
+};
+
+class Episode {
+ public:
+  // Loads the scene and every plugin and configures them: all config errors surface here,
+  // before anything is written.
+  Episode(const RunConfig& config, const PluginRegistry& registry, Logger& logger);
+  ~Episode();
+
+  // Runs the episode and writes manifest.json, metrics.csv, summary.json, trajectory.csv, map.ot
+  // and map.ply into options.out_dir. Returns the summary.
+  nlohmann::json run(const EpisodeOptions& options);
+
+ private:
+  struct State;
+  std::unique_ptr<State> s_;
+};
+
+// Refuses an out_dir that already holds a run unless `force`; creates it otherwise.
+void prepareOutputDir(const std::string& dir, bool force);
+
+}  // namespace nbv

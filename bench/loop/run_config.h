@@ -1,0 +1,65 @@
+// The run configuration: one YAML file (see scenes/ci_dock/run.yaml), with --set overrides.
+// Everything is validated before a run starts: unknown keys and bad values are ConfigErrors that
+// name the file, line and key.
+#pragma once
+
+#include <yaml-cpp/yaml.h>
+
+#include <cstdint>
+#include <set>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+#include <nbv/params.h>
+#include <nbv/types.h>
+
+namespace nbv {
+
+class ConfigError : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+
+struct PluginConfig {
+  std::string type;
+  Params params;
+  std::string where;  // file:line of the section, for messages
+};
+
+struct UavConfig {
+  double radius = 0.5;          // m, collision sphere (map checks and the Bullet referee)
+  double speed = 1.0;           // m/s
+  double yaw_rate = 0.75;       // rad/s
+  double bubble_radius = 1.5;   // m, unknown space around the start counts as free for planning
+};
+
+struct RunConfig {
+  std::string path;        // the config file
+  std::string scene_path;  // resolved, absolute
+  std::uint64_t seed = 1;
+  int steps = 60;
+  double map_resolution = 0.4;
+  float occupied_threshold = 0.7f;
+  Rig rig;
+  UavConfig uav;
+  int fusion_pixel_stride = 1;  // use every n-th pixel in x and y when fusing
+  int view_gain_ray_stride = 8;  // gain evaluation casts every n-th pixel's ray
+  int max_stuck_steps = 30;      // consecutive "no path" answers before the run ends
+  bool write_images = false;
+  PluginConfig sensor, segmenter, gain, planner;
+  YAML::Node resolved;  // the config after --set, for the manifest
+};
+
+// key=value overrides; key is a dotted path ("planner.lambda"), value is YAML ("[1, 2]" works).
+struct Override {
+  std::string key;
+  std::string value;
+};
+
+RunConfig loadRunConfig(const std::string& path, const std::vector<Override>& overrides);
+
+// Parses "key=value"; throws ConfigError naming the argument when malformed.
+Override parseOverride(const std::string& text);
+
+}  // namespace nbv

@@ -1,0 +1,39 @@
+#include "loop/service_kit.h"
+
+namespace nbv {
+
+ClassSet paperClasses() {
+  ClassSet c;
+  c.names = {"Unknown", "Sky", "Floor", "Vessel", "Harbor wall"};
+  c.pivot = 0;
+  c.sky = 1;
+  return c;
+}
+
+ServiceKit::ServiceKit(const ClassSet& classes, const Bounds& workspace, const Rig& rig,
+                       const GainFunction* gain, double resolution)
+    : classes_(classes),
+      workspace_(workspace),
+      rig_(rig),
+      map_(MapConfig{resolution, 0.7f, 0.5f, classes, 10.0f}),
+      view_(map_, workspace),
+      collision_(map_) {
+  if (gain)
+    view_gain_ = std::make_unique<MapViewGain>(map_, rig_, *gain, workspace_);
+}
+
+Services ServiceKit::services(std::uint64_t seed) const {
+  Services s;
+  s.classes = &classes_;
+  s.rig = &rig_;
+  s.map = &view_;
+  s.collision = &collision_;
+  s.view_gain = view_gain_.get();
+  s.logger = &logger_;
+  s.workspace = workspace_;
+  s.map_resolution = map_.config().resolution;
+  s.seed = seed;
+  return s;
+}
+
+}  // namespace nbv

@@ -1,0 +1,435 @@
+// The semantic map: OctoMap's per-scan occupancy update (insertPointCloud, non-discretized,
+// lazy_eval = false) on dense voxel blocks, plus per-class log-odds against a pivot (eqs. 8-10).
+//
+// Decisions worth knowing:
+// - Per scan, every voxel is updated once, as in OctoMap: the endpoint voxels of in-range rays get
+//   the mean hit log-odds of the rays ending there; every other voxel the rays cross gets the miss
+//   log-odds. A ray longer than max_range is cut there and, exactly like OctoMap's computeUpdate,
+//   only the voxels before the cut point are freed (the cut point's voxel is not updated).
+//   A negative max_range means no limit (OctoMap's convention).
+// - Points and origin are used as floats, as OctoMap's point3d, so keys and ranges agree bit for bit.
+// - Endpoint voxels fuse the mean class distribution of their rays once per scan: pixels landing in
+//   one voxel in one scan are not independent observations (they share the view and the
+//   segmenter's receptive field), and one update per voxel per scan mirrors the occupancy update.
+// - States compare log-odds: occupied when L >= logodds(occupied_threshold) (OctoMap's
+//   isNodeOccupied uses >=, so one hit with P_hit = P_occ = 0.7 marks a voxel occupied), free when
+//   observed and L <= logodds(free_threshold), otherwise unknown.
+#include "map/semantic_map.h"
+
+#include <octomap/ColorOcTree.h>
+
+#include <algorithm>
+#include <cmath>
+#include <iomanip>
+#include <limits>
+#include <sstream>
+#include <stdexcept>
+
+#include "map/log_odds.h"
+#include "map/ray_keys.h"
+#include "map/voxel_blocks.h"
+#include "metrics/atomic_file.h"
+
+namespace nbv {
+
+namespace {
+
+// Floor for class probabilities before taking logs, so a zero from the segmenter stays finite.
+constexpr double kProbabilityFloor = 1e-6;
+
+// MapConfig holds thresholds as float; recover the decimal that was written (0.7f -> 0.7) so a
+// threshold equal to P_hit compares exactly like OctoMap's, whose thresholds are doubles.
+double decimal(float value) { return std::round(double(value) * 1e6) / 1e6; }
+
+octomap::OcTreeKey toOctomap(const VoxelKey& key) {
+  return octomap::OcTreeKey(key.k[0], key.k[1], key.k[2]);
+}
+
+std::uint8_t toByte(float c) { return std::uint8_t(std::lround(clampValue(c, 0.0f, 1.0f) * 255.0f)); }
+
+}  // namespace
+
+struct SemanticMap::Storage {
+  VoxelBlocks blocks;
+  std::size_t observed = 0;
+  float occupied_log_odds = 0.0f;
+  float free_log_odds = 0.0f;
+
+  // Per-scan scratch, kept to avoid reallocating every scan.
+  struct Endpoint {
+    VoxelBlock* block;
+    int index;
+  };
+  std::vector<Endpoint> endpoints;
+  std::vector<double> hit_sum;
+  std::vector<std::uint32_t> hit_count;
+  std::vector<double> prob_sum;  // endpoints.size() × K
+  std::vector<std::uint8_t> in_range;
+
+  void update(VoxelBlock& block, int index, float delta, const InverseModel& model) {
+    float& l = block.log_odds[index];
+    std::uint8_t& flags = block.flags[index];
+    if (flags & kObservedFlag) {
+      // OctoMap's early abort in updateNode: a voxel at a bound is left as it is.
+      if ((delta >= 0.0f && l >= model.clamp_max_log_odds) ||
+          (delta <= 0.0f && l <= model.clamp_min_log_odds))
+        return;
+    } else {
+      flags |= kObservedFlag;
+      ++observed;
+    }
+    l = clampValue(l + delta, model.clamp_min_log_odds, model.clamp_max_log_odds);
+  }
+
+  VoxelState state(const VoxelBlock& block, int index, int num_classes) const {
+    VoxelState s;
+    const std::uint8_t flags = block.flags[index];
+    if (!(flags & kObservedFlag)) return s;
+    const float l = block.log_odds[index];
+    s.observed = true;
+    s.p_occupied = float(probability(l));
+    s.occupancy = l >= occupied_log_odds ? Occupancy::kOccupied
+                  : l <= free_log_odds   ? Occupancy::kFree
+                                         : Occupancy::kUnknown;
+    if ((flags & kSemanticFlag) && num_classes > 0) {
+      int best = 0;
+      for (int k = 1; k < num_classes; ++k)
+        if (block.semantics[k * kBlockVoxels + index] >
+            block.semantics[best * kBlockVoxels + index])
+          best = k;
+      s.label = std::uint8_t(best);
+    }
+    return s;
+  }
+};
+
+SemanticMap::SemanticMap(const MapConfig& config)
+    : config_(config), coder_(config.resolution), storage_(std::make_unique<Storage>()) {
+  if (!(config.resolution > 0.0) || !std::isfinite(config.resolution))
+    throw std::invalid_argument("map resolution must be a positive number of metres, got " +
+                                std::to_string(config.resolution));
+  if (!(config.occupied_threshold > 0.0f && config.occupied_threshold < 1.0f))
+    throw std::invalid_argument("map occupied_threshold must be in (0, 1), got " +
+                                std::to_string(config.occupied_threshold));
+  if (!(config.free_threshold > 0.0f && config.free_threshold <= config.occupied_threshold))
+    throw std::invalid_argument("map free_threshold must be in (0, occupied_threshold], got " +
+                                std::to_string(config.free_threshold));
+  const int k = config.classes.size();
+  if (k > kMaxClasses)
+    throw std::invalid_argument("map supports at most " + std::to_string(kMaxClasses) +
+                                " classes, got " + std::to_string(k));
+  if (k > 0 && (config.classes.pivot < 0 || config.classes.pivot >= k))
+    throw std::invalid_argument("pivot class index " + std::to_string(config.classes.pivot) +
+                                " is not in [0, " + std::to_string(k) + ")");
+  if (!(config.semantic_clamp > 0.0f))
+    throw std::invalid_argument("map semantic_clamp must be positive, got " +
+                                std::to_string(config.semantic_clamp));
+  storage_->occupied_log_odds = float(logOdds(decimal(config.occupied_threshold)));
+  storage_->free_log_odds = float(logOdds(decimal(config.free_threshold)));
+}
+
+SemanticMap::~SemanticMap() = default;
+SemanticMap::SemanticMap(SemanticMap&&) noexcept = default;
+SemanticMap& SemanticMap::operator=(SemanticMap&&) noexcept = default;
+
+void SemanticMap::insertScan(const ScanInput& scan, const InverseModel& model) {
+  const std::size_t n = scan.endpoints.size();
+  const int num_classes = numClasses();
+  if (scan.hit_log_odds.size() != n)
+    throw std::invalid_argument("insertScan: " + std::to_string(scan.hit_log_odds.size()) +
+                                " hit log-odds for " + std::to_string(n) +
+                                " endpoints; need one per endpoint");
+  const bool semantic = !scan.class_probs.empty();
+  if (semantic && (num_classes == 0 || scan.class_probs.size() != n * std::size_t(num_classes)))
+    throw std::invalid_argument("insertScan: class_probs has " +
+                                std::to_string(scan.class_probs.size()) + " values; need " +
+                                std::to_string(n) + " endpoints x " + std::to_string(num_classes) +
+                                " classes, or none");
+  if (!(model.clamp_min_log_odds <= 0.0f && model.clamp_max_log_odds >= 0.0f))
+    throw std::invalid_argument("insertScan: inverse model '" + model.name +
+                                "' has clamping bounds that do not contain log-odds 0");
+
+  Storage& st = *storage_;
+  // Stamps start at 0, so scan ids start at 1 (wraps after 2^32 scans; irrelevant in practice).
+  const std::uint32_t scan_id = std::uint32_t(revision_ + 1);
+  const Eigen::Vector3f origin = scan.origin.cast<float>();
+  const double max_range = scan.max_range;
+
+  st.endpoints.clear();
+  st.hit_sum.clear();
+  st.hit_count.clear();
+  st.prob_sum.clear();
+  st.in_range.assign(n, 0);
+
+  // Pass 1: endpoint voxels of in-range rays, with their accumulated hit and class updates.
+  // Stamping them first lets pass 2 tell free from occupied voxels without a key set.
+  for (std::size_t i = 0; i < n; ++i) {
+    const Eigen::Vector3f& p = scan.endpoints[i];
+    const float dx = p[0] - origin[0], dy = p[1] - origin[1], dz = p[2] - origin[2];
+    const double range = std::sqrt(double(dx * dx + dy * dy + dz * dz));
+    if (!(max_range < 0.0 || range <= max_range)) continue;
+    st.in_range[i] = 1;
+    VoxelKey key;
+    if (!coder_.key(p.cast<double>(), key)) continue;
+    VoxelBlock& block = st.blocks.findOrCreate(key);
+    const int index = VoxelBlock::index(key);
+    if (block.stamp[index] != scan_id) {
+      block.stamp[index] = scan_id;
+      block.slot[index] = std::uint32_t(st.endpoints.size());
+      st.endpoints.push_back({&block, index});
+      st.hit_sum.push_back(0.0);
+      st.hit_count.push_back(0);
+      if (semantic) st.prob_sum.resize(st.prob_sum.size() + num_classes, 0.0);
+    }
+    const std::uint32_t slot = block.slot[index];
+    st.hit_sum[slot] += scan.hit_log_odds[i];
+    ++st.hit_count[slot];
+    if (semantic)
+      for (int k = 0; k < num_classes; ++k)
+        st.prob_sum[std::size_t(slot) * num_classes + k] +=
+            scan.class_probs[i * num_classes + std::size_t(k)];
+  }
+
+  // Pass 2: free space. A voxel not stamped in this scan is neither an endpoint nor freed yet.
+  std::uint64_t cached_code = ~std::uint64_t(0);
+  VoxelBlock* cached = nullptr;
+  auto free_voxel = [&](const VoxelKey& key) {
+    const std::uint64_t code = blockCode(key);
+    if (code != cached_code) {
+      cached = &st.blocks.findOrCreate(key);
+      cached_code = code;
+    }
+    const int index = VoxelBlock::index(key);
+    if (cached->stamp[index] != scan_id) {
+      cached->stamp[index] = scan_id;
+      st.update(*cached, index, model.miss_log_odds, model);
+    }
+    return true;
+  };
+  for (std::size_t i = 0; i < n; ++i) {
+    const Eigen::Vector3f& p = scan.endpoints[i];
+    if (st.in_range[i]) {
+      forEachRayKey(coder_, origin, p, free_voxel);
+    } else {
+      // OctoMap: direction = (p - origin).normalized(); end = origin + direction * float(maxrange).
+      Eigen::Vector3f d = p - origin;
+      const double len = std::sqrt(double(d[0] * d[0] + d[1] * d[1] + d[2] * d[2]));
+      if (len > 0) d /= float(len);
+      const float r = float(max_range);
+      const Eigen::Vector3f end(origin[0] + d[0] * r, origin[1] + d[1] * r, origin[2] + d[2] * r);
+      forEachRayKey(coder_, origin, end, free_voxel);
+    }
+  }
+
+  // Pass 3: endpoint updates. Sums of identical values divided by their count are exact in
+  // double, so a constant hit log-odds reaches the voxel unchanged (parity with OctoMap).
+  const int pivot = config_.classes.pivot;
+  const float sem_clamp = config_.semantic_clamp;
+  for (std::size_t s = 0; s < st.endpoints.size(); ++s) {
+    VoxelBlock& block = *st.endpoints[s].block;
+    const int index = st.endpoints[s].index;
+    st.update(block, index, float(st.hit_sum[s] / st.hit_count[s]), model);
+    if (!semantic) continue;
+    if (!block.semantics) {
+      block.semantics = std::make_unique<float[]>(std::size_t(num_classes) * kBlockVoxels);
+      std::fill_n(block.semantics.get(), std::size_t(num_classes) * kBlockVoxels, 0.0f);
+    }
+    const double* sum = &st.prob_sum[s * num_classes];
+    auto floored = [&](int k) {
+      const double p = sum[k] / st.hit_count[s];
+      return p >= kProbabilityFloor ? p : kProbabilityFloor;  // also maps NaN to the floor
+    };
+    const double log_pivot = std::log(floored(pivot));
+    for (int k = 0; k < num_classes; ++k) {
+      if (k == pivot) continue;  // log(p_pivot / p_pivot) = 0: the pivot entry stays 0
+      float& e = block.semantics[std::size_t(k) * kBlockVoxels + index];
+      e = clampValue(e + float(std::log(floored(k)) - log_pivot), -sem_clamp, sem_clamp);
+    }
+    block.flags[index] |= kSemanticFlag;
+  }
+  ++revision_;
+}
+
+VoxelState SemanticMap::state(const VoxelKey& key) const {
+  const VoxelBlock* block = storage_->blocks.find(key);
+  if (!block) return VoxelState{};
+  return storage_->state(*block, VoxelBlock::index(key), numClasses());
+}
+
+bool SemanticMap::classProbabilities(const VoxelKey& key, std::span<float> out) const {
+  const int k_count = numClasses();
+  if (int(out.size()) != k_count)
+    throw std::invalid_argument("classProbabilities: output has " + std::to_string(out.size()) +
+                                " entries; the map has " + std::to_string(k_count) + " classes");
+  const VoxelBlock* block = storage_->blocks.find(key);
+  const int index = VoxelBlock::index(key);
+  if (!block || !(block->flags[index] & kObservedFlag)) {
+    std::fill(out.begin(), out.end(), k_count > 0 ? 1.0f / float(k_count) : 0.0f);
+    return false;
+  }
+  if (!(block->flags[index] & kSemanticFlag)) {
+    std::fill(out.begin(), out.end(), 1.0f / float(k_count));
+    return true;
+  }
+  // Softmax of the entries, shifted by their maximum so exp() cannot overflow.
+  double entries[kMaxClasses];
+  double top = -std::numeric_limits<double>::infinity();
+  for (int k = 0; k < k_count; ++k) {
+    entries[k] = block->semantics[std::size_t(k) * kBlockVoxels + index];
+    top = std::max(top, entries[k]);
+  }
+  double total = 0.0;
+  for (int k = 0; k < k_count; ++k) total += (entries[k] = std::exp(entries[k] - top));
+  for (int k = 0; k < k_count; ++k) out[k] = float(entries[k] / total);
+  return true;
+}
+
+float SemanticMap::occupancyLogOdds(const VoxelKey& key) const {
+  const VoxelBlock* block = storage_->blocks.find(key);
+  return block ? block->log_odds[VoxelBlock::index(key)] : 0.0f;
+}
+
+std::size_t SemanticMap::observedCount() const { return storage_->observed; }
+
+MapCounts SemanticMap::counts(const Bounds& bounds) const {
+  MapCounts counts;
+  // Key range whose voxel centres lie inside the bounds, found with the same centre() the rest of
+  // the bench uses, so the boundary cases agree with Bounds::contains(centre).
+  int lo[3], hi[3];
+  std::size_t total = 1;
+  for (int a = 0; a < 3; ++a) {
+    const double r = coder_.resolution();
+    const double first = std::ceil(bounds.min[a] / r - 0.5) + KeyCoder::kMaxValue;
+    const double last = std::floor(bounds.max[a] / r - 0.5) + KeyCoder::kMaxValue;
+    lo[a] = int(std::clamp(first, 0.0, 65535.0));
+    hi[a] = int(std::clamp(last, 0.0, 65535.0));
+    while (lo[a] <= 65535 && coder_.centre(std::uint16_t(lo[a])) < bounds.min[a]) ++lo[a];
+    while (lo[a] > 0 && coder_.centre(std::uint16_t(lo[a] - 1)) >= bounds.min[a]) --lo[a];
+    while (hi[a] >= 0 && coder_.centre(std::uint16_t(hi[a])) > bounds.max[a]) --hi[a];
+    while (hi[a] < 65535 && coder_.centre(std::uint16_t(hi[a] + 1)) <= bounds.max[a]) ++hi[a];
+    if (hi[a] < lo[a]) return counts;
+    total *= std::size_t(hi[a] - lo[a] + 1);
+  }
+
+  std::size_t observed_inside = 0;
+  const int num_classes = numClasses();
+  for (const auto& block : storage_->blocks.blocks()) {
+    bool overlaps = true;
+    for (int a = 0; a < 3; ++a)
+      overlaps = overlaps && block->origin[a] + kBlockSide - 1 >= lo[a] && block->origin[a] <= hi[a];
+    if (!overlaps) continue;
+    for (int v = 0; v < kBlockVoxels; ++v) {
+      if (!(block->flags[v] & kObservedFlag)) continue;
+      const VoxelKey key = block->key(v);
+      if (key.k[0] < lo[0] || key.k[0] > hi[0] || key.k[1] < lo[1] || key.k[1] > hi[1] ||
+          key.k[2] < lo[2] || key.k[2] > hi[2])
+        continue;
+      ++observed_inside;
+      const VoxelState s = storage_->state(*block, v, num_classes);
+      if (s.occupancy == Occupancy::kOccupied) ++counts.occupied;
+      else if (s.occupancy == Occupancy::kFree) ++counts.free;
+      else ++counts.unknown;
+      const double p = probability(block->log_odds[v]);
+      counts.entropy_binary += entropyBinary(p);
+      counts.entropy_paper += entropyPaper(p);
+    }
+  }
+  const std::size_t never = total - observed_inside;
+  counts.unknown += never;
+  counts.entropy_binary += double(never) * entropyBinary(0.5);
+  counts.entropy_paper += double(never) * entropyPaper(0.5);
+  return counts;
+}
+
+void SemanticMap::forEachObserved(
+    const std::function<void(const VoxelKey&, const VoxelState&)>& fn) const {
+  const int num_classes = numClasses();
+  for (const auto& block : storage_->blocks.blocks())
+    for (int v = 0; v < kBlockVoxels; ++v)
+      if (block->flags[v] & kObservedFlag) fn(block->key(v), storage_->state(*block, v, num_classes));
+}
+
+namespace {
+
+void checkColours(const std::vector<Eigen::Vector3f>& colours, int num_classes, const char* what) {
+  if (int(colours.size()) < num_classes)
+    throw std::invalid_argument(std::string(what) + ": " + std::to_string(colours.size()) +
+                                " colours for " + std::to_string(num_classes) +
+                                " classes; need one RGB colour per class");
+}
+
+}  // namespace
+
+// The .ot keeps every observed voxel as a leaf at full depth, unpruned, with its exact log-odds,
+// so a reader gets back the map cell for cell; inner nodes carry OctoMap's max occupancy and mean
+// colour for octovis.
+void SemanticMap::writeOt(const std::string& path,
+                          const std::vector<Eigen::Vector3f>& colours) const {
+  checkColours(colours, numClasses(), "writeOt");
+  octomap::ColorOcTree tree(coder_.resolution());
+  // setNodeValue clamps to the tree's bounds; open them (logodds(0) = -inf, logodds(1) = +inf)
+  // so the values stored are ours, already clamped by the inverse model.
+  tree.setClampingThresMin(0.0);
+  tree.setClampingThresMax(1.0);
+  tree.setOccupancyThres(decimal(config_.occupied_threshold));
+  const std::uint8_t grey = 128;
+  for (const auto& block : storage_->blocks.blocks()) {
+    for (int v = 0; v < kBlockVoxels; ++v) {
+      if (!(block->flags[v] & kObservedFlag)) continue;
+      const octomap::OcTreeKey key = toOctomap(block->key(v));
+      tree.setNodeValue(key, block->log_odds[v], true);
+      const VoxelState s = storage_->state(*block, v, numClasses());
+      if (s.label == kNoLabel) {
+        tree.setNodeColor(key, grey, grey, grey);
+      } else {
+        const Eigen::Vector3f& c = colours[s.label];
+        tree.setNodeColor(key, toByte(c[0]), toByte(c[1]), toByte(c[2]));
+      }
+    }
+  }
+  tree.updateInnerOccupancy();
+  writeFileAtomically(path, [&](std::ostream& out) {
+    if (!tree.write(out)) throw std::runtime_error("octomap could not write " + path);
+  });
+}
+
+// Occupied voxels only; scalar_label is the argmax class, -1 when the voxel has no semantics.
+void SemanticMap::writePly(const std::string& path,
+                           const std::vector<Eigen::Vector3f>& colours) const {
+  checkColours(colours, numClasses(), "writePly");
+  std::ostringstream body;
+  body << std::setprecision(8);
+  std::size_t rows = 0;
+  forEachObserved([&](const VoxelKey& key, const VoxelState& s) {
+    if (s.occupancy != Occupancy::kOccupied) return;
+    const Vec3 c = coder_.centre(key);
+    int r = 128, g = 128, b = 128, label = -1;
+    if (s.label != kNoLabel) {
+      const Eigen::Vector3f& col = colours[s.label];
+      r = toByte(col[0]), g = toByte(col[1]), b = toByte(col[2]);
+      label = s.label;
+    }
+    body << c[0] << ' ' << c[1] << ' ' << c[2] << ' ' << r << ' ' << g << ' ' << b << ' '
+         << label << '\n';
+    ++rows;
+  });
+  writeFileAtomically(path, [&](std::ostream& out) {
+    out << "ply\nformat ascii 1.0\ncomment nbv-bench semantic map, occupied voxel centres\n"
+        << "element vertex " << rows << "\n"
+        << "property float x\nproperty float y\nproperty float z\n"
+        << "property uchar red\nproperty uchar green\nproperty uchar blue\n"
+        << "property int scalar_label\nend_header\n"
+        << body.str();
+  });
+}
+
+bool computeRayKeys(const KeyCoder& coder, const Vec3& origin, const Vec3& end,
+                    std::vector<VoxelKey>& out) {
+  out.clear();
+  return forEachRayKey(coder, origin.cast<float>(), end.cast<float>(), [&](const VoxelKey& key) {
+    out.push_back(key);
+    return true;
+  });
+}
+
+}  // namespace nbv

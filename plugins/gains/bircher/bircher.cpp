@@ -1,0 +1,18 @@
+// gain `bircher` — Bircher et al. 2016's volumetric gain, eqs. 12-13 of the paper: a voxel the
+// view would see is worth 1 if it is unknown (never observed, P = 0.5 exactly) and 0 otherwise, so
+// a view's gain (eq. 12) is the number of unknown voxels it would see.
+//
+// nbvplanner's optional weights are kept: an observed voxel counts as occupied when its
+// P(occupied) is at least `occupied_threshold` (as the map's P_occ test) and as free otherwise (nbvplanner's map classifies
+// every observed cell as one or the other), and gets the `occupied` or `free` weight.
+//
+// Parameters:
+//   unknown            1.0    weight of an unknown voxel
+//   free               0.0    weight of an observed voxel with P <  occupied_threshold
+//   occupied           0.0    weight of an observed voxel with P >= occupied_threshold
+//   occupied_threshold 0.7    the paper's P_occ
+//   volume_factor      false  multiply by the voxel volume (nbvplanner's gain is in m^3)
+#include "bircher_gain.h"
+
+NBV_GAIN_PLUGIN(nbv::BircherGain, "bircher", "1.0.0",
+                "Bircher et al. 2016: one per unknown visible voxel (eqs. 12-13)")

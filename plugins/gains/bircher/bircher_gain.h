@@ -1,0 +1,53 @@
+// Bircher's volumetric gain, as a class the plugin and the tests share (header-only, SDK only).
+#pragma once
+
+#include <span>
+#include <stdexcept>
+#include <string>
+
+#include <nbv/gain_function.h>
+
+namespace nbv {
+
+class BircherGain : public GainFunction {
+ public:
+  void configure(const Params& params, const Services&) override {
+    unknown_ = params.get<double>("unknown", 1.0, "gain of a never-observed voxel (eq. 13: 1)");
+    free_ = params.get<double>("free", 0.0, "gain of an observed voxel below occupied_threshold");
+    occupied_ = params.get<double>("occupied", 0.0,
+                                   "gain of an observed voxel at or above occupied_threshold");
+    occupied_threshold_ = params.get<double>(
+        "occupied_threshold", 0.7, "P(occupied) from which an observed voxel counts as occupied (P_occ)");
+    volume_factor_ = params.get<bool>(
+        "volume_factor", false, "multiply each voxel's gain by its volume (m^3), as nbvplanner");
+    if (!(occupied_threshold_ > 0.0 && occupied_threshold_ < 1.0))
+      throw ParamError(params.where("occupied_threshold") + ": " + params.context() +
+                       ": key 'occupied_threshold': expected a probability in (0, 1), got " +
+                       std::to_string(occupied_threshold_));
+  }
+
+  bool needsClassProbabilities() const override { return false; }
+
+  void evaluate(const VoxelBatch& voxels, std::span<float> gains) const override {
+    const double scale = volume_factor_ ? voxels.voxel_volume : 1.0;
+    const float unknown = float(unknown_ * scale);
+    const float free = float(free_ * scale);
+    const float occupied = float(occupied_ * scale);
+    // The map calls a voxel occupied at P >= P_occ; p_occupied arrives as a float, so 0.7 from one
+    // hit of P_hit = 0.7 may read as 0.69999999.
+    const float threshold = float(occupied_threshold_ - 1e-6);
+    for (std::size_t i = 0; i < voxels.size && i < gains.size(); ++i) {
+      if (!voxels.observed[i]) gains[i] = unknown;
+      else gains[i] = voxels.p_occupied[i] >= threshold ? occupied : free;
+    }
+  }
+
+ private:
+  double unknown_ = 1.0;
+  double free_ = 0.0;
+  double occupied_ = 0.0;
+  double occupied_threshold_ = 0.7;
+  bool volume_factor_ = false;
+};
+
+}  // namespace nbv

@@ -1,0 +1,1 @@
+nbv_bench_plugin(nbv_planner_rrt_nbv rrt_nbv.cpp)

@@ -1,0 +1,154 @@
+// One planning step of the receding-horizon NBV planner (Bircher et al. 2016, as used by the
+// paper): grow a random tree from the current pose on the map, value its nodes by eq. 11, fly the
+// first edge of the best branch and keep the rest of that branch for the next tree.
+// Header-only and SDK-only so the plugin and the unit tests share it; randomness only from the
+// Rng it is given, so a seed fixes every tree.
+#pragma once
+
+#include <cmath>
+#include <numbers>
+#include <sstream>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+#include <nbv/planner.h>
+#include <nbv/services.h>
+
+#include "rrt_tree.h"
+
+namespace nbv::rrt {
+
+struct Settings {
+  int initial_iterations = 15;   // nodes the tree needs before its best branch may be taken
+  int cutoff_iterations = 200;   // nodes after which a tree without gain ends the exploration
+  int max_attempts = 4000;       // samples per plan before giving up for this step
+  double extension_range = 1.5;  // metres, longest edge
+  double lambda = 0.5;           // 1/m, eq. 11
+  DiscountCost discount = DiscountCost::kPathLength;
+  double gain_range = 8.0;     // metres, ray length for the gain
+  double zero_gain = 0.0;      // a best value at or below it is "nothing to gain"
+  double uav_radius = 0.6;     // metres, bounding sphere for the map collision check
+  double bubble_radius = 1.5;  // metres, see Explorer::plan
+};
+
+class Explorer {
+ public:
+  Explorer() = default;
+  Explorer(const Settings& settings, const Services& services)
+      : settings_(settings), services_(services), rng_(services.seed) {
+    if (!services.collision || !services.view_gain)
+      throw std::invalid_argument(
+          "rrt_nbv: the host must provide services.collision and services.view_gain");
+    if (!((services.workspace.max - services.workspace.min).array() >= 0.0).all())
+      throw std::invalid_argument("rrt_nbv: the workspace has min > max on some axis");
+    sampling_box_ = shrink(services.workspace, settings.uav_radius);
+  }
+
+  PlanResult plan(const PlanRequest& request) {
+    const Pose& current = request.current;
+    tree_.reset(current);
+    attempts_ = 0;
+    reinserted_ = 0;
+
+    collision_ = CollisionOptions{};
+    collision_.radius = settings_.uav_radius;
+    collision_.unknown_is_obstacle = true;
+    // Unknown space counts as blocked, so at the start (and whenever the UAV's own surroundings are
+    // not known free, e.g. under a rig with no downward camera) nothing could move; only then is
+    // unknown space within bubble_radius of the UAV treated as free.
+    bubble_ = !services_.collision->pointFree(current.position, collision_);
+    if (bubble_) {
+      collision_.bubble_centre = current.position;
+      collision_.bubble_radius = settings_.bubble_radius;
+    }
+
+    // Bircher's memorized branch: the rest of the previous best branch, re-checked on the new map
+    // and re-valued, so a good plan is not lost to sampling noise.
+    const std::vector<Pose> memory = std::move(memory_);
+    memory_.clear();
+    for (const Pose& pose : memory)
+      if (extend(pose.position, pose.yaw)) ++reinserted_;
+
+    while (!(added() >= settings_.initial_iterations && hasGain())) {
+      if (added() >= settings_.cutoff_iterations) break;
+      if (attempts_ >= settings_.max_attempts) break;
+      ++attempts_;
+      const Vec3 target = sampleUniform(rng_, sampling_box_);
+      const double yaw = rng_.uniform(-std::numbers::pi, std::numbers::pi);
+      extend(target, yaw);
+    }
+
+    PlanResult result;
+    const Node& best = tree_.node(tree_.best());
+    result.stats = {{"tree_size", double(added())},
+                    {"best_value", best.value},
+                    {"attempts", double(attempts_)},
+                    {"reinserted", double(reinserted_)}};
+    if (hasGain()) {
+      const std::vector<int> branch = tree_.branch(tree_.best());
+      result.status = PlanStatus::kOk;
+      result.path = {tree_.node(branch.front()).pose};
+      result.gain = best.value;
+      for (std::size_t i = 1; i < branch.size(); ++i)
+        memory_.push_back(tree_.node(branch[i]).pose);
+      return result;
+    }
+    std::ostringstream reason;
+    if (added() == 0) {
+      result.status = PlanStatus::kNoPath;
+      reason << "rrt_nbv: no collision-free extension from (" << current.position.transpose()
+             << ") in " << attempts_ << " samples";
+    } else if (added() >= settings_.cutoff_iterations) {
+      result.status = PlanStatus::kNothingToGain;
+      reason << "rrt_nbv: nothing left to gain: best value " << best.value << " <= zero_gain "
+             << settings_.zero_gain << " over " << added() << " nodes (cutoff_iterations)";
+    } else {
+      result.status = PlanStatus::kNoPath;
+      reason << "rrt_nbv: " << added() << " nodes after " << attempts_
+             << " samples (max_attempts) and none with gain above zero_gain";
+    }
+    result.reason = reason.str();
+    return result;
+  }
+
+  const Tree& tree() const { return tree_; }
+  const std::vector<Pose>& memory() const { return memory_; }
+  const Bounds& samplingBox() const { return sampling_box_; }
+  bool bubbleUsed() const { return bubble_; }
+
+ private:
+  int added() const { return int(tree_.size()) - 1; }
+  bool hasGain() const { return tree_.node(tree_.best()).value > settings_.zero_gain; }
+
+  // Grows the tree toward `target` from its nearest node by at most extension_range; the new node
+  // must stay inside the workspace (shrunk by the UAV radius) and its edge be free on the map.
+  bool extend(const Vec3& target, double yaw) {
+    const int parent = tree_.nearest(target);
+    const Vec3 from = tree_.node(parent).pose.position;
+    const Vec3 to = steer(from, target, settings_.extension_range);
+    if (!((to - from).norm() > 1e-9)) return false;
+    if (!sampling_box_.contains(to)) return false;
+    if (!services_.collision->segmentFree(from, to, collision_)) return false;
+    double gain = 0.0;
+    const double yaws[1] = {yaw};
+    ViewGainOptions options;
+    options.max_range = settings_.gain_range;
+    services_.view_gain->evaluate(to, yaws, std::span<double>(&gain, 1), options);
+    tree_.add(parent, Pose{to, yaw}, gain, settings_.lambda, settings_.discount);
+    return true;
+  }
+
+  Settings settings_;
+  Services services_;
+  Rng rng_;
+  Bounds sampling_box_;
+  Tree tree_;
+  std::vector<Pose> memory_;
+  CollisionOptions collision_;
+  bool bubble_ = false;
+  int attempts_ = 0;
+  int reinserted_ = 0;
+};
+
+}  // namespace nbv::rrt

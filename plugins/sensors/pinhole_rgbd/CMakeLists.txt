@@ -1,0 +1,1 @@
+nbv_bench_plugin(nbv_sensor_pinhole_rgbd pinhole_rgbd.cpp)

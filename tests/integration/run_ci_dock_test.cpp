@@ -1,0 +1,187 @@
+// Whole runs of the CLI on scenes/ci_dock: the acceptance run (60 iterations, M3), determinism,
+// and what bad input does.
+#include <gtest/gtest.h>
+
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <nlohmann/json.hpp>
+#include <sstream>
+
+namespace {
+
+namespace fs = std::filesystem;
+
+struct Result {
+  int code = 0;
+  std::string output;  // stdout and stderr
+};
+
+Result runCli(const std::string& args) {
+  const std::string cmd = std::string(NBV_CLI) + " " + args + " 2>&1";
+  Result r;
+  FILE* pipe = ::popen(cmd.c_str(), "r");
+  if (!pipe) return {-1, "popen failed"};
+  char buf[4096];
+  while (std::fgets(buf, sizeof(buf), pipe)) r.output += buf;
+  const int status = ::pclose(pipe);
+  r.code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+  return r;
+}
+
+std::string slurp(const fs::path& p) {
+  std::ifstream in(p);
+  std::stringstream ss;
+  ss << in.rdbuf();
+  return ss.str();
+}
+
+struct Csv {
+  std::vector<std::string> header;
+  std::vector<std::vector<std::string>> rows;
+};
+
+Csv readCsv(const fs::path& p) {
+  Csv csv;
+  std::ifstream in(p);
+  std::string line;
+  auto split = [](const std::string& s) {
+    std::vector<std::string> out;
+    std::stringstream ss(s);
+    std::string cell;
+    while (std::getline(ss, cell, ',')) out.push_back(cell);
+    return out;
+  };
+  if (std::getline(in, line)) csv.header = split(line);
+  while (std::getline(in, line)) csv.rows.push_back(split(line));
+  return csv;
+}
+
+const std::string kConfig = std::string(NBV_SOURCE_DIR) + "/scenes/ci_dock/run.yaml";
+
+fs::path scratch(const std::string& name) {
+  const fs::path p = fs::path(NBV_BINARY_DIR) / "test_runs" / name;
+  fs::remove_all(p);
+  fs::create_directories(p.parent_path());
+  return p;
+}
+
+// Two 60-step runs with the same seed, shared by the tests below.
+class CiDockRun : public ::testing::Test {
+ protected:
+  static void SetUpTestSuite() {
+    a_ = scratch("ci_dock_a");
+    b_ = scratch("ci_dock_b");
+    ra_ = runCli("-q run " + kConfig + " --steps 60 --seed 5 --out " + a_.string());
+    rb_ = runCli("-q run " + kConfig + " --steps 60 --seed 5 --out " + b_.string());
+  }
+  static inline fs::path a_, b_;
+  static inline Result ra_, rb_;
+};
+
+TEST_F(CiDockRun, CompletesWithAllOutputs) {
+  ASSERT_EQ(ra_.code, 0) << ra_.output;
+  for (const char* f : {"manifest.json", "metrics.csv", "summary.json", "trajectory.csv", "map.ot", "map.ply"})
+    EXPECT_TRUE(fs::is_regular_file(a_ / f)) << f;
+  const auto manifest = nlohmann::json::parse(slurp(a_ / "manifest.json"));
+  EXPECT_EQ(manifest["status"], "completed");
+  EXPECT_EQ(manifest["seed"], 5);
+  EXPECT_EQ(manifest["plugins"]["planner"]["type"], "rrt_nbv");
+  EXPECT_FALSE(manifest["scene"]["hash"].get<std::string>().empty());
+}
+
+TEST_F(CiDockRun, NoRefereeCollisionsAndTheMapGrows) {
+  ASSERT_EQ(ra_.code, 0) << ra_.output;
+  const auto summary = nlohmann::json::parse(slurp(a_ / "summary.json"));
+  EXPECT_EQ(summary["collisions"].get<double>(), 0.0);
+  EXPECT_EQ(summary["rig"], "M3");
+  const Csv m = readCsv(a_ / "metrics.csv");
+  ASSERT_GE(m.rows.size(), 2u);
+  std::size_t occ = 0;
+  while (m.header[occ] != "occupied_cells") ++occ;
+  const double first = std::stod(m.rows.front()[occ]), last = std::stod(m.rows.back()[occ]);
+  EXPECT_GT(last, first);
+  EXPECT_GT(summary["path_length_m"].get<double>(), 1.0) << "the UAV should have moved";
+  double covered = 0.0;
+  for (const auto& [name, v] : summary["class_coverage"].items())
+    if (!v.is_null()) covered += v.get<double>();
+  EXPECT_GT(covered, 0.0);
+}
+
+TEST_F(CiDockRun, SameSeedGivesIdenticalMetricsApartFromTimings) {
+  ASSERT_EQ(ra_.code, 0) << ra_.output;
+  ASSERT_EQ(rb_.code, 0) << rb_.output;
+  const Csv x = readCsv(a_ / "metrics.csv"), y = readCsv(b_ / "metrics.csv");
+  ASSERT_EQ(x.header, y.header);
+  ASSERT_EQ(x.rows.size(), y.rows.size());
+  for (std::size_t r = 0; r < x.rows.size(); ++r)
+    for (std::size_t c = 0; c < x.header.size(); ++c) {
+      if (x.header[c].size() > 3 && x.header[c].substr(x.header[c].size() - 3) == "_ms") continue;
+      ASSERT_EQ(x.rows[r][c], y.rows[r][c]) << "row " << r << " column " << x.header[c];
+    }
+  EXPECT_EQ(slurp(a_ / "trajectory.csv"), slurp(b_ / "trajectory.csv"));
+}
+
+TEST(CliErrors, UnknownConfigKeyNamesFileLineAndKey) {
+  const fs::path dir = scratch("bad_key");
+  fs::create_directories(dir);
+  std::ofstream(dir / "bad.yaml") << "scene: " << NBV_SOURCE_DIR << "/scenes/ci_dock/scene.yaml\n"
+                                  << "steps: 2\nplaner:\n  type: rrt_nbv\n";
+  const Result r = runCli("run " + (dir / "bad.yaml").string() + " --out " + (dir / "out").string());
+  EXPECT_EQ(r.code, 2) << r.output;
+  EXPECT_NE(r.output.find("bad.yaml:3"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("'planer'"), std::string::npos) << r.output;
+  EXPECT_FALSE(fs::exists(dir / "out")) << "nothing may be written for a bad config";
+}
+
+TEST(CliErrors, UnknownPluginTypeListsTheAvailableOnes) {
+  const fs::path out = scratch("bad_type");
+  const Result r = runCli("run " + kConfig + " --set planner.type=nope --out " + out.string());
+  EXPECT_EQ(r.code, 2) << r.output;
+  EXPECT_NE(r.output.find("unknown planner type 'nope'"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("rrt_nbv"), std::string::npos) << r.output;
+}
+
+TEST(CliErrors, UnknownPluginParameterIsNamed) {
+  const fs::path out = scratch("bad_param");
+  const Result r = runCli("run " + kConfig + " --set planner.lambdaa=1 --out " + out.string());
+  EXPECT_EQ(r.code, 2) << r.output;
+  EXPECT_NE(r.output.find("lambdaa"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("--set planner.lambdaa"), std::string::npos) << r.output;
+}
+
+TEST(CliErrors, AnExistingRunIsNotOverwrittenWithoutForce) {
+  const fs::path out = scratch("existing");
+  fs::create_directories(out);
+  std::ofstream(out / "manifest.json") << "{\"precious\": true}\n";
+  const Result r = runCli("-q run " + kConfig + " --steps 2 --out " + out.string());
+  EXPECT_NE(r.code, 0);
+  EXPECT_NE(r.output.find("already holds a run"), std::string::npos) << r.output;
+  EXPECT_EQ(slurp(out / "manifest.json"), "{\"precious\": true}\n");
+}
+
+TEST(Cli, PluginsListsEveryParameterWithDefaults) {
+  const Result r = runCli("-q plugins --json");
+  ASSERT_EQ(r.code, 0) << r.output;
+  const auto list = nlohmann::json::parse(r.output.substr(r.output.find('[')));
+  bool saw_rrt = false;
+  for (const auto& p : list) {
+    EXPECT_FALSE(p.contains("error")) << p.dump();
+    if (p["name"] == "rrt_nbv") {
+      saw_rrt = true;
+      EXPECT_EQ(p["kind"], "planner");
+      EXPECT_GE(p["params"].size(), 3u);
+      for (const auto& q : p["params"]) EXPECT_FALSE(q["doc"].get<std::string>().empty());
+    }
+  }
+  EXPECT_TRUE(saw_rrt);
+}
+
+TEST(Cli, VersionAndHelp) {
+  EXPECT_EQ(runCli("--version").code, 0);
+  const Result h = runCli("run --help");
+  EXPECT_EQ(h.code, 0);
+  EXPECT_NE(h.output.find("--set"), std::string::npos);
+}
+
+}  // namespace
