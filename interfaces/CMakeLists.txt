@@ -1,6 +1,7 @@
 # The plugin SDK: header-only, Eigen and Boost.DLL's header only.
 add_library(nbv_sdk INTERFACE)
 add_library(nbv::sdk ALIAS nbv_sdk)
+set_target_properties(nbv_sdk PROPERTIES EXPORT_NAME sdk)
 target_include_directories(nbv_sdk INTERFACE
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}>
   $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)

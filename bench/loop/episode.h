@@ -10,6 +10,7 @@
 
 #include "loop/run_config.h"
 #include "plugin/plugin_registry.h"
+#include <nbv/services.h>
 
 namespace nbv {
 

@@ -165,11 +165,10 @@ RunConfig loadRunConfig(const std::string& path, const std::vector<Override>& ov
                         ": map.occupied_threshold must be in (0.5, 1)");
   }
   if (const auto u = root["uav"]) {
-    r.checkKeys(u, "uav", {"radius", "speed", "yaw_rate", "bubble_radius"});
+    r.checkKeys(u, "uav", {"radius", "speed", "yaw_rate"});
     c.uav.radius = r.positive<double>(u, "radius", "uav.radius", c.uav.radius);
     c.uav.speed = r.positive<double>(u, "speed", "uav.speed", c.uav.speed);
     c.uav.yaw_rate = r.positive<double>(u, "yaw_rate", "uav.yaw_rate", c.uav.yaw_rate);
-    c.uav.bubble_radius = r.get<double>(u, "bubble_radius", "uav.bubble_radius", c.uav.bubble_radius);
   }
   if (const auto f = root["fusion"]) {
     r.checkKeys(f, "fusion", {"pixel_stride"});

@@ -31,7 +31,6 @@ struct UavConfig {
   double radius = 0.5;          // m, collision sphere (map checks and the Bullet referee)
   double speed = 1.0;           // m/s
   double yaw_rate = 0.75;       // rad/s
-  double bubble_radius = 1.5;   // m, unknown space around the start counts as free for planning
 };
 
 struct RunConfig {

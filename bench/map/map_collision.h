@@ -33,7 +33,8 @@ class MapCollisionChecker : public CollisionChecker {
  private:
   bool voxelBlocked(const VoxelKey& key, const CollisionOptions& options) const;
   // Checks every voxel whose centre is within `reach` of the segment a-b.
-  bool capsuleFree(const Vec3& a, const Vec3& b, double reach, const CollisionOptions& options) const;
+  bool capsuleFree(const Vec3& a, const Vec3& b, double reach,
+                   const CollisionOptions& options) const;
 
   const SemanticMap& map_;
 };

@@ -37,12 +37,12 @@ std::size_t SemanticMapView::traverse(const Vec3& origin, const Vec3& end,
   const KeyCoder& coder = map_.coder();
   std::size_t visited = 0;
   bool stopped = false;
-  const bool ok = forEachRayKey(coder, origin.cast<float>(), end.cast<float>(),
-                                [&](const VoxelKey& key) {
-                                  ++visited;
-                                  stopped = !visit(coder.centre(key), map_.state(key));
-                                  return !stopped;
-                                });
+  const bool ok =
+      forEachRayKey(coder, origin.cast<float>(), end.cast<float>(), [&](const VoxelKey& key) {
+        ++visited;
+        stopped = !visit(coder.centre(key), map_.state(key));
+        return !stopped;
+      });
   if (!ok || stopped) return visited;
   const VoxelKey end_key = coder.key(Vec3(end.cast<float>().cast<double>()));
   visit(coder.centre(end_key), map_.state(end_key));

@@ -22,8 +22,7 @@ class SemanticMapView : public MapView {
   bool classProbabilities(const Vec3& p, std::span<float> out) const override;
   // computeRayKeys order (origin's voxel first), then the end voxel, which OctoMap's traversal
   // leaves out. Points outside the key range visit nothing.
-  std::size_t traverse(const Vec3& origin, const Vec3& end,
-                       const RayVisitor& visit) const override;
+  std::size_t traverse(const Vec3& origin, const Vec3& end, const RayVisitor& visit) const override;
 
  private:
   const SemanticMap& map_;

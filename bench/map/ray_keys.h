@@ -26,8 +26,8 @@ bool forEachRayKey(const KeyCoder& coder, const Eigen::Vector3f& origin, const E
   if (!visit(key_origin)) return true;
 
   float direction[3] = {end[0] - origin[0], end[1] - origin[1], end[2] - origin[2]};
-  const float length = float(std::sqrt(
-      double(direction[0] * direction[0] + direction[1] * direction[1] + direction[2] * direction[2])));
+  const float length = float(std::sqrt(double(
+      direction[0] * direction[0] + direction[1] * direction[1] + direction[2] * direction[2])));
   for (float& d : direction) d /= length;
 
   const double resolution = coder.resolution();
@@ -52,8 +52,10 @@ bool forEachRayKey(const KeyCoder& coder, const Eigen::Vector3f& origin, const E
   // non-finite input looping forever.
   for (int n = 0; n < 3 * 2 * KeyCoder::kMaxValue; ++n) {
     int dim;
-    if (t_max[0] < t_max[1]) dim = t_max[0] < t_max[2] ? 0 : 2;
-    else dim = t_max[1] < t_max[2] ? 1 : 2;
+    if (t_max[0] < t_max[1])
+      dim = t_max[0] < t_max[2] ? 0 : 2;
+    else
+      dim = t_max[1] < t_max[2] ? 1 : 2;
 
     current.k[dim] = std::uint16_t(current.k[dim] + step[dim]);
     t_max[dim] += t_delta[dim];

@@ -7,7 +7,8 @@
 //   log-odds. A ray longer than max_range is cut there and, exactly like OctoMap's computeUpdate,
 //   only the voxels before the cut point are freed (the cut point's voxel is not updated).
 //   A negative max_range means no limit (OctoMap's convention).
-// - Points and origin are used as floats, as OctoMap's point3d, so keys and ranges agree bit for bit.
+// - Points and origin are used as floats, as OctoMap's point3d, so keys and ranges agree bit for
+// bit.
 // - Endpoint voxels fuse the mean class distribution of their rays once per scan: pixels landing in
 //   one voxel in one scan are not independent observations (they share the view and the
 //   segmenter's receptive field), and one update per voxel per scan mirrors the occupancy update.
@@ -45,7 +46,9 @@ octomap::OcTreeKey toOctomap(const VoxelKey& key) {
   return octomap::OcTreeKey(key.k[0], key.k[1], key.k[2]);
 }
 
-std::uint8_t toByte(float c) { return std::uint8_t(std::lround(clampValue(c, 0.0f, 1.0f) * 255.0f)); }
+std::uint8_t toByte(float c) {
+  return std::uint8_t(std::lround(clampValue(c, 0.0f, 1.0f) * 255.0f));
+}
 
 }  // namespace
 
@@ -316,7 +319,8 @@ MapCounts SemanticMap::counts(const Bounds& bounds) const {
   for (const auto& block : storage_->blocks.blocks()) {
     bool overlaps = true;
     for (int a = 0; a < 3; ++a)
-      overlaps = overlaps && block->origin[a] + kBlockSide - 1 >= lo[a] && block->origin[a] <= hi[a];
+      overlaps =
+          overlaps && block->origin[a] + kBlockSide - 1 >= lo[a] && block->origin[a] <= hi[a];
     if (!overlaps) continue;
     for (int v = 0; v < kBlockVoxels; ++v) {
       if (!(block->flags[v] & kObservedFlag)) continue;
@@ -326,9 +330,12 @@ MapCounts SemanticMap::counts(const Bounds& bounds) const {
         continue;
       ++observed_inside;
       const VoxelState s = storage_->state(*block, v, num_classes);
-      if (s.occupancy == Occupancy::kOccupied) ++counts.occupied;
-      else if (s.occupancy == Occupancy::kFree) ++counts.free;
-      else ++counts.unknown;
+      if (s.occupancy == Occupancy::kOccupied)
+        ++counts.occupied;
+      else if (s.occupancy == Occupancy::kFree)
+        ++counts.free;
+      else
+        ++counts.unknown;
       const double p = probability(block->log_odds[v]);
       counts.entropy_binary += entropyBinary(p);
       counts.entropy_paper += entropyPaper(p);
@@ -346,7 +353,8 @@ void SemanticMap::forEachObserved(
   const int num_classes = numClasses();
   for (const auto& block : storage_->blocks.blocks())
     for (int v = 0; v < kBlockVoxels; ++v)
-      if (block->flags[v] & kObservedFlag) fn(block->key(v), storage_->state(*block, v, num_classes));
+      if (block->flags[v] & kObservedFlag)
+        fn(block->key(v), storage_->state(*block, v, num_classes));
 }
 
 namespace {
@@ -409,8 +417,8 @@ void SemanticMap::writePly(const std::string& path,
       r = toByte(col[0]), g = toByte(col[1]), b = toByte(col[2]);
       label = s.label;
     }
-    body << c[0] << ' ' << c[1] << ' ' << c[2] << ' ' << r << ' ' << g << ' ' << b << ' '
-         << label << '\n';
+    body << c[0] << ' ' << c[1] << ' ' << c[2] << ' ' << r << ' ' << g << ' ' << b << ' ' << label
+         << '\n';
     ++rows;
   });
   writeFileAtomically(path, [&](std::ostream& out) {

@@ -39,8 +39,8 @@ void walkRay(const KeyCoder& coder, const Vec3& o, const Vec3& d, double length,
     }
   }
   while (visit(key)) {
-    const int dim = t_max[0] < t_max[1] ? (t_max[0] < t_max[2] ? 0 : 2)
-                                        : (t_max[1] < t_max[2] ? 1 : 2);
+    const int dim =
+        t_max[0] < t_max[1] ? (t_max[0] < t_max[2] ? 0 : 2) : (t_max[1] < t_max[2] ? 1 : 2);
     if (!(t_max[dim] < length)) return;
     const int next = int(key.k[dim]) + step[dim];
     if (next < 0 || next >= 2 * KeyCoder::kMaxValue) return;
@@ -86,8 +86,10 @@ struct MapViewGain::Scratch {
 
   void clear() {
     entries.clear();
-    if (slots_key.empty()) resize(1u << 14);
-    else std::fill(slots_key.begin(), slots_key.end(), kEmpty);
+    if (slots_key.empty())
+      resize(1u << 14);
+    else
+      std::fill(slots_key.begin(), slots_key.end(), kEmpty);
   }
   // Index of the entry for `key`, or -1 after reserving a slot the caller must fill with add().
   long find(std::uint64_t packed, std::size_t& slot) const {
@@ -189,8 +191,8 @@ void MapViewGain::collect(const Vec3& position, double yaw, const ViewGainOption
         const std::uint64_t packed = key.packed();
         std::size_t slot = 0;
         const long index = scratch.find(packed, slot);
-        if (index >= 0) return scratch.entries[std::size_t(index)].state.occupancy !=
-                               Occupancy::kOccupied;
+        if (index >= 0)
+          return scratch.entries[std::size_t(index)].state.occupancy != Occupancy::kOccupied;
         Scratch::Entry entry;
         entry.key = key;
         entry.state = map_.state(key);
@@ -234,8 +236,8 @@ void MapViewGain::evaluate(const Vec3& position, std::span<const double> yaws,
       if (semantics) {
         const std::size_t at = class_probs.size();
         class_probs.resize(at + std::size_t(num_classes));
-        map_.classProbabilities(e.key, std::span<float>(class_probs.data() + at,
-                                                        std::size_t(num_classes)));
+        map_.classProbabilities(
+            e.key, std::span<float>(class_probs.data() + at, std::size_t(num_classes)));
       }
     }
     VoxelBatch batch;

@@ -8,13 +8,13 @@
 // by map revision) can replace it behind nbv::ViewGain without touching the planners.
 #pragma once
 
-#include <cstddef>
-#include <span>
-#include <vector>
-
 #include <nbv/gain_function.h>
 #include <nbv/services.h>
 #include <nbv/types.h>
+
+#include <cstddef>
+#include <span>
+#include <vector>
 
 #include "map/semantic_map.h"
 

@@ -33,7 +33,7 @@ struct BulletWorld::Impl {
   };
 
   bool overlap(const btVector3& p, double radius) {
-    btSphereShape sphere(btScalar(radius));
+    btSphereShape sphere{btScalar(radius)};
     btCollisionObject probe;
     probe.setCollisionShape(&sphere);
     btTransform t;
@@ -91,7 +91,7 @@ bool BulletWorld::sweepHits(const Vec3& a, const Vec3& b, double radius) const {
   // are tested for overlap first; a zero-length sweep is just that test.
   if (impl_->overlap(bt(a), radius) || impl_->overlap(bt(b), radius)) return true;
   if ((b - a).norm() < 1e-9) return false;
-  btSphereShape sphere(btScalar(radius));
+  btSphereShape sphere{btScalar(radius)};
   btTransform from, to;
   from.setIdentity();
   to.setIdentity();

@@ -36,8 +36,9 @@ void check(RTCDevice device, const char* what) {
     message.swap(log.first);
   }
   if (code != RTC_ERROR_NONE || !message.empty())
-    throw std::runtime_error(std::string("EmbreeScene: ") + what + " failed: " +
-                             (message.empty() ? "error code " + std::to_string(int(code)) : message));
+    throw std::runtime_error(
+        std::string("EmbreeScene: ") + what +
+        " failed: " + (message.empty() ? "error code " + std::to_string(int(code)) : message));
 }
 
 }  // namespace
@@ -55,15 +56,21 @@ EmbreeScene::EmbreeScene(const SceneDescription& scene) {
     for (std::size_t m = 0; m < scene.meshes.size(); ++m) {
       const TriangleMesh& mesh = scene.meshes[m];
       if (mesh.triangles.empty()) continue;
+      // Embree reads indices unchecked; a bad one would read out of bounds at trace time.
+      for (const auto& t : mesh.triangles)
+        if ((t.array() < 0).any() || (t.array() >= int(mesh.vertices.size())).any())
+          throw std::invalid_argument("EmbreeScene: mesh '" + mesh.name +
+                                      "' has a triangle index outside its " +
+                                      std::to_string(mesh.vertices.size()) + " vertices");
       RTCGeometry geom = rtcNewGeometry(device_, RTC_GEOMETRY_TYPE_TRIANGLE);
       // Copies (not shared buffers): Embree wants vertex buffers padded for 16-byte loads, and
       // Eigen::Vector3f arrays are packed to 12 bytes.
-      auto* vertices = static_cast<float*>(rtcSetNewGeometryBuffer(
-          geom, RTC_BUFFER_TYPE_VERTEX, 0, RTC_FORMAT_FLOAT3, 3 * sizeof(float),
-          mesh.vertices.size()));
-      auto* indices = static_cast<unsigned*>(rtcSetNewGeometryBuffer(
-          geom, RTC_BUFFER_TYPE_INDEX, 0, RTC_FORMAT_UINT3, 3 * sizeof(unsigned),
-          mesh.triangles.size()));
+      auto* vertices = static_cast<float*>(
+          rtcSetNewGeometryBuffer(geom, RTC_BUFFER_TYPE_VERTEX, 0, RTC_FORMAT_FLOAT3,
+                                  3 * sizeof(float), mesh.vertices.size()));
+      auto* indices = static_cast<unsigned*>(
+          rtcSetNewGeometryBuffer(geom, RTC_BUFFER_TYPE_INDEX, 0, RTC_FORMAT_UINT3,
+                                  3 * sizeof(unsigned), mesh.triangles.size()));
       if (!vertices || !indices) {
         rtcReleaseGeometry(geom);
         check(device_, "rtcSetNewGeometryBuffer");

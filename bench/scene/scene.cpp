@@ -37,6 +37,7 @@
 #include <yaml-cpp/yaml.h>
 
 #include <Eigen/Geometry>
+#include <Eigen/LU>
 #include <cmath>
 #include <cstdint>
 #include <cstdio>
@@ -59,10 +60,10 @@ Eigen::Vector3f defaultColour(const std::string& name, int index) {
   std::string n;
   for (unsigned char c : name) n += char(std::tolower(c));
   static const std::map<std::string, Eigen::Vector3f> kByName = {
-      {"unknown", {0.50f, 0.50f, 0.50f}},   {"sky", {0.53f, 0.81f, 0.92f}},
-      {"floor", {0.45f, 0.42f, 0.38f}},     {"vessel", {0.70f, 0.22f, 0.16f}},
+      {"unknown", {0.50f, 0.50f, 0.50f}},     {"sky", {0.53f, 0.81f, 0.92f}},
+      {"floor", {0.45f, 0.42f, 0.38f}},       {"vessel", {0.70f, 0.22f, 0.16f}},
       {"harbor wall", {0.62f, 0.60f, 0.55f}}, {"crane", {0.95f, 0.75f, 0.10f}},
-      {"container", {0.15f, 0.35f, 0.65f}}, {"water", {0.10f, 0.30f, 0.45f}}};
+      {"container", {0.15f, 0.35f, 0.65f}},   {"water", {0.10f, 0.30f, 0.45f}}};
   if (auto it = kByName.find(n); it != kByName.end()) return it->second;
   static const Eigen::Vector3f kPalette[] = {{0.89f, 0.47f, 0.76f}, {0.55f, 0.34f, 0.29f},
                                              {0.09f, 0.75f, 0.81f}, {0.74f, 0.74f, 0.13f},
@@ -106,7 +107,8 @@ class Reader {
     for (const auto& kv : node) {
       const std::string key = kv.first.Scalar();
       if (!allowed.count(key))
-        fail(kv.first, "unknown key '" + key + "' in " + what + "; expected one of " + join(allowed));
+        fail(kv.first,
+             "unknown key '" + key + "' in " + what + "; expected one of " + join(allowed));
       if (out.count(key)) fail(kv.first, "duplicate key '" + key + "' in " + what);
       out.emplace(key, std::make_pair(kv.first, kv.second));
     }
@@ -154,7 +156,9 @@ class Reader {
   }
 
  private:
-  static std::string scalarOr(const YAML::Node& n) { return n.IsScalar() ? n.Scalar() : "a non-scalar"; }
+  static std::string scalarOr(const YAML::Node& n) {
+    return n.IsScalar() ? n.Scalar() : "a non-scalar";
+  }
   std::string file_;
 };
 
@@ -176,7 +180,8 @@ Eigen::Matrix3d upFix(char up) {
   return Eigen::Matrix3d::Identity();
 }
 
-void readClasses(const Reader& r, const std::map<std::string, std::pair<YAML::Node, YAML::Node>>& top,
+void readClasses(const Reader& r,
+                 const std::map<std::string, std::pair<YAML::Node, YAML::Node>>& top,
                  SceneDescription& scene) {
   scene.classes.names = kDefaultClasses;
   if (auto it = top.find("classes"); it != top.end()) {
@@ -190,8 +195,8 @@ void readClasses(const Reader& r, const std::map<std::string, std::pair<YAML::No
       scene.classes.names.push_back(name);
     }
     if (scene.classes.size() > kMaxClasses)
-      r.fail(n, "too many classes (" + std::to_string(scene.classes.size()) + "); expected at most " +
-                    std::to_string(kMaxClasses));
+      r.fail(n, "too many classes (" + std::to_string(scene.classes.size()) +
+                    "); expected at most " + std::to_string(kMaxClasses));
   }
   scene.classes.pivot = std::max(0, scene.classes.find("Unknown"));
   if (auto it = top.find("pivot"); it != top.end())
@@ -215,10 +220,10 @@ void readClasses(const Reader& r, const std::map<std::string, std::pair<YAML::No
 void readObject(const Reader& r, const YAML::Node& node, const std::string& base_dir,
                 const std::vector<Rule>& rules, std::set<std::string>& names, std::uint64_t& hash,
                 SceneDescription& scene) {
-  const auto keys = r.map(node, "object",
-                          {"name", "mesh", "class", "units", "up", "translation", "rotation_deg",
-                           "scale", "colour"},
-                          {"name", "mesh"});
+  const auto keys = r.map(
+      node, "object",
+      {"name", "mesh", "class", "units", "up", "translation", "rotation_deg", "scale", "colour"},
+      {"name", "mesh"});
   const YAML::Node& name_node = keys.at("name").second;
   const std::string name = r.string(name_node, "name");
   if (name.empty()) r.fail(name_node, "object 'name' must not be empty");
@@ -298,7 +303,8 @@ void readObject(const Reader& r, const YAML::Node& node, const std::string& base
   std::vector<TriangleMesh> groups;
   for (const MeshPart& part : imported.parts) {
     int cls = fixed_class;
-    for (std::size_t i = 0; cls < 0 && i < part.names.size(); ++i) cls = matchRules(rules, part.names[i]);
+    for (std::size_t i = 0; cls < 0 && i < part.names.size(); ++i)
+      cls = matchRules(rules, part.names[i]);
     if (cls < 0) cls = scene.classes.pivot;
     auto g = std::find_if(groups.begin(), groups.end(),
                           [cls](const TriangleMesh& m) { return m.class_id == cls; });
@@ -309,7 +315,8 @@ void readObject(const Reader& r, const YAML::Node& node, const std::string& base
       g->colour = has_colour ? colour : scene.class_colours[cls];
     }
     const int offset = int(g->vertices.size());
-    for (const auto& v : part.vertices) g->vertices.push_back((linear * v + translation).cast<float>());
+    for (const auto& v : part.vertices)
+      g->vertices.push_back((linear * v + translation).cast<float>());
     for (const auto& t : part.triangles)
       g->triangles.emplace_back(t[0] + offset, mirrored ? t[2] + offset : t[1] + offset,
                                 mirrored ? t[1] + offset : t[2] + offset);
@@ -338,11 +345,12 @@ SceneDescription loadScene(const std::string& yaml_path) {
   try {
     root = YAML::Load(text);
   } catch (const YAML::ParserException& e) {
-    throw SceneError(yaml_path + ":" + std::to_string(e.mark.line + 1) + ": YAML syntax error: " +
-                     e.msg);
+    throw SceneError(yaml_path + ":" + std::to_string(e.mark.line + 1) +
+                     ": YAML syntax error: " + e.msg);
   }
   const Reader r(yaml_path);
-  if (!root.IsMap()) r.fail(root, "a scene file must be a YAML map; expected keys name, workspace, start, objects");
+  if (!root.IsMap())
+    r.fail(root, "a scene file must be a YAML map; expected keys name, workspace, start, objects");
   const auto top = r.map(root, "the scene",
                          {"name", "classes", "pivot", "sky", "class_colours", "workspace", "start",
                           "class_rules", "objects"},

@@ -54,7 +54,8 @@ void meshVoxels(const TriangleMesh& mesh, const KeyCoder& coder, const Bounds& b
     clip_hi[a] = int(std::floor(bounds.max[a] * inv)) + 1;
   }
   for (const auto& t : mesh.triangles) {
-    const V u[3] = {mesh.vertices[t[0]].cast<double>() * inv, mesh.vertices[t[1]].cast<double>() * inv,
+    const V u[3] = {mesh.vertices[t[0]].cast<double>() * inv,
+                    mesh.vertices[t[1]].cast<double>() * inv,
                     mesh.vertices[t[2]].cast<double>() * inv};
     Eigen::Vector3i lo, hi;
     bool empty = false;

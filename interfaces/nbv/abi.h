@@ -4,6 +4,7 @@
 // number or build fingerprint differs from its own, saying what differs.
 #pragma once
 
+#include <Eigen/Core>  // the fingerprint records Eigen's version and alignment
 #include <boost/config.hpp>
 #include <boost/dll/alias.hpp>
 #include <cstdint>

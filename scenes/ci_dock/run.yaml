@@ -9,10 +9,9 @@ map:
   resolution: 0.4       # m
   occupied_threshold: 0.7
 uav:
-  radius: 0.5           # m, collision sphere for map checks and the Bullet referee
+  radius: 0.5           # m, collision sphere of the Bullet referee (the planner has its own, >=)
   speed: 1.0            # m/s
   yaw_rate: 0.75        # rad/s
-  bubble_radius: 1.5    # m, unknown space this close to the UAV counts as free for planning
 fusion:
   pixel_stride: 1       # fuse every pixel
 view_gain:

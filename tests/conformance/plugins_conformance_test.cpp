@@ -152,7 +152,9 @@ TEST_P(EveryPlugin, SaneOutputOnEdgeInput) {
       PlanRequest req{Pose{Vec3(0, 0, 2), 0.0}, 0, 0.0};
       const PlanResult r = planner->plan(req);  // empty map: only the bubble is flyable
       for (const Pose& p : r.path) EXPECT_TRUE(testWorkspace().contains(p.position));
-      if (r.status != PlanStatus::kOk) EXPECT_FALSE(r.reason.empty());
+      if (r.status != PlanStatus::kOk) {
+        EXPECT_FALSE(r.reason.empty());
+      }
       break;
     }
   }

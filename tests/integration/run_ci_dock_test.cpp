@@ -66,60 +66,46 @@ fs::path scratch(const std::string& name) {
   return p;
 }
 
-// Two 60-step runs with the same seed, shared by the tests below.
-class CiDockRun : public ::testing::Test {
- protected:
-  static void SetUpTestSuite() {
-    a_ = scratch("ci_dock_a");
-    b_ = scratch("ci_dock_b");
-    ra_ = runCli("-q run " + kConfig + " --steps 60 --seed 5 --out " + a_.string());
-    rb_ = runCli("-q run " + kConfig + " --steps 60 --seed 5 --out " + b_.string());
-  }
-  static inline fs::path a_, b_;
-  static inline Result ra_, rb_;
-};
-
-TEST_F(CiDockRun, CompletesWithAllOutputs) {
-  ASSERT_EQ(ra_.code, 0) << ra_.output;
+// The acceptance run: 60 iterations at M3, twice with the same seed (one test, so the two runs
+// are made once however the tests are scheduled).
+TEST(CiDockRun, SixtyStepsAtM3AreSafeGrowTheMapAndRepeatExactly) {
+  const fs::path a = scratch("ci_dock_a"), b = scratch("ci_dock_b");
+  const Result ra = runCli("-q run " + kConfig + " --steps 60 --seed 5 --set rig=M3 --out " + a.string());
+  ASSERT_EQ(ra.code, 0) << ra.output;
   for (const char* f : {"manifest.json", "metrics.csv", "summary.json", "trajectory.csv", "map.ot", "map.ply"})
-    EXPECT_TRUE(fs::is_regular_file(a_ / f)) << f;
-  const auto manifest = nlohmann::json::parse(slurp(a_ / "manifest.json"));
+    EXPECT_TRUE(fs::is_regular_file(a / f)) << f;
+  const auto manifest = nlohmann::json::parse(slurp(a / "manifest.json"));
   EXPECT_EQ(manifest["status"], "completed");
   EXPECT_EQ(manifest["seed"], 5);
   EXPECT_EQ(manifest["plugins"]["planner"]["type"], "rrt_nbv");
   EXPECT_FALSE(manifest["scene"]["hash"].get<std::string>().empty());
-}
 
-TEST_F(CiDockRun, NoRefereeCollisionsAndTheMapGrows) {
-  ASSERT_EQ(ra_.code, 0) << ra_.output;
-  const auto summary = nlohmann::json::parse(slurp(a_ / "summary.json"));
+  const auto summary = nlohmann::json::parse(slurp(a / "summary.json"));
+  EXPECT_EQ(summary["steps"].get<int>(), 60) << summary["stop_reason"];
   EXPECT_EQ(summary["collisions"].get<double>(), 0.0);
   EXPECT_EQ(summary["rig"], "M3");
-  const Csv m = readCsv(a_ / "metrics.csv");
-  ASSERT_GE(m.rows.size(), 2u);
+  EXPECT_EQ(summary["cameras"].get<int>(), 3);
+  const Csv m = readCsv(a / "metrics.csv");
+  ASSERT_EQ(m.rows.size(), 60u);
   std::size_t occ = 0;
   while (m.header[occ] != "occupied_cells") ++occ;
-  const double first = std::stod(m.rows.front()[occ]), last = std::stod(m.rows.back()[occ]);
-  EXPECT_GT(last, first);
+  EXPECT_GT(std::stod(m.rows.back()[occ]), std::stod(m.rows.front()[occ]));
   EXPECT_GT(summary["path_length_m"].get<double>(), 1.0) << "the UAV should have moved";
-  double covered = 0.0;
-  for (const auto& [name, v] : summary["class_coverage"].items())
-    if (!v.is_null()) covered += v.get<double>();
-  EXPECT_GT(covered, 0.0);
-}
+  EXPECT_GT(summary["class_coverage"]["Vessel"].get<double>(), 0.0);
 
-TEST_F(CiDockRun, SameSeedGivesIdenticalMetricsApartFromTimings) {
-  ASSERT_EQ(ra_.code, 0) << ra_.output;
-  ASSERT_EQ(rb_.code, 0) << rb_.output;
-  const Csv x = readCsv(a_ / "metrics.csv"), y = readCsv(b_ / "metrics.csv");
-  ASSERT_EQ(x.header, y.header);
-  ASSERT_EQ(x.rows.size(), y.rows.size());
-  for (std::size_t r = 0; r < x.rows.size(); ++r)
-    for (std::size_t c = 0; c < x.header.size(); ++c) {
-      if (x.header[c].size() > 3 && x.header[c].substr(x.header[c].size() - 3) == "_ms") continue;
-      ASSERT_EQ(x.rows[r][c], y.rows[r][c]) << "row " << r << " column " << x.header[c];
+  const Result rb = runCli("-q run " + kConfig + " --steps 60 --seed 5 --set rig=M3 --out " + b.string());
+  ASSERT_EQ(rb.code, 0) << rb.output;
+  const Csv y = readCsv(b / "metrics.csv");
+  ASSERT_EQ(m.header, y.header);
+  ASSERT_EQ(m.rows.size(), y.rows.size());
+  for (std::size_t r = 0; r < m.rows.size(); ++r)
+    for (std::size_t c = 0; c < m.header.size(); ++c) {
+      const std::string& col = m.header[c];
+      if (col.size() > 3 && col.substr(col.size() - 3) == "_ms") continue;
+      ASSERT_EQ(m.rows[r][c], y.rows[r][c]) << "row " << r << " column " << col;
     }
-  EXPECT_EQ(slurp(a_ / "trajectory.csv"), slurp(b_ / "trajectory.csv"));
+  EXPECT_EQ(slurp(a / "trajectory.csv"), slurp(b / "trajectory.csv"));
+  EXPECT_EQ(slurp(a / "map.ply"), slurp(b / "map.ply"));
 }
 
 TEST(CliErrors, UnknownConfigKeyNamesFileLineAndKey) {

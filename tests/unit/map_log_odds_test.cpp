@@ -19,7 +19,8 @@ TEST(MapLogOdds, LogOddsOfOctomapDefaults) {
 
 TEST(MapLogOdds, ProbabilityInvertsLogOdds) {
   EXPECT_EQ(probability(0.0), 0.5);
-  for (double p : {0.01, 0.1192, 0.4, 0.5, 0.7, 0.971, 0.99}) EXPECT_NEAR(probability(logOdds(p)), p, 1e-15);
+  for (double p : {0.01, 0.1192, 0.4, 0.5, 0.7, 0.971, 0.99})
+    EXPECT_NEAR(probability(logOdds(p)), p, 1e-15);
   EXPECT_NEAR(probability(std::log(3.0)), 0.75, 1e-15);
 }
 

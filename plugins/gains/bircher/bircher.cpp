@@ -2,9 +2,9 @@
 // view would see is worth 1 if it is unknown (never observed, P = 0.5 exactly) and 0 otherwise, so
 // a view's gain (eq. 12) is the number of unknown voxels it would see.
 //
-// nbvplanner's optional weights are kept: an observed voxel counts as occupied when its
-// P(occupied) is at least `occupied_threshold` (as the map's P_occ test) and as free otherwise (nbvplanner's map classifies
-// every observed cell as one or the other), and gets the `occupied` or `free` weight.
+// nbvplanner's optional weights are kept. nbvplanner's map calls every observed cell either free or
+// occupied, so here an observed voxel is occupied when its P(occupied) is at least
+// `occupied_threshold` (the map's P_occ test) and free otherwise, and gets that state's weight.
 //
 // Parameters:
 //   unknown            1.0    weight of an unknown voxel

@@ -1,11 +1,11 @@
 // Bircher's volumetric gain, as a class the plugin and the tests share (header-only, SDK only).
 #pragma once
 
+#include <nbv/gain_function.h>
+
 #include <span>
 #include <stdexcept>
 #include <string>
-
-#include <nbv/gain_function.h>
 
 namespace nbv {
 
@@ -16,8 +16,9 @@ class BircherGain : public GainFunction {
     free_ = params.get<double>("free", 0.0, "gain of an observed voxel below occupied_threshold");
     occupied_ = params.get<double>("occupied", 0.0,
                                    "gain of an observed voxel at or above occupied_threshold");
-    occupied_threshold_ = params.get<double>(
-        "occupied_threshold", 0.7, "P(occupied) from which an observed voxel counts as occupied (P_occ)");
+    occupied_threshold_ =
+        params.get<double>("occupied_threshold", 0.7,
+                           "P(occupied) from which an observed voxel counts as occupied (P_occ)");
     volume_factor_ = params.get<bool>(
         "volume_factor", false, "multiply each voxel's gain by its volume (m^3), as nbvplanner");
     if (!(occupied_threshold_ > 0.0 && occupied_threshold_ < 1.0))
@@ -37,8 +38,10 @@ class BircherGain : public GainFunction {
     // hit of P_hit = 0.7 may read as 0.69999999.
     const float threshold = float(occupied_threshold_ - 1e-6);
     for (std::size_t i = 0; i < voxels.size && i < gains.size(); ++i) {
-      if (!voxels.observed[i]) gains[i] = unknown;
-      else gains[i] = voxels.p_occupied[i] >= threshold ? occupied : free;
+      if (!voxels.observed[i])
+        gains[i] = unknown;
+      else
+        gains[i] = voxels.p_occupied[i] >= threshold ? occupied : free;
     }
   }
 

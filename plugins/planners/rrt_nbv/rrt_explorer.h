@@ -5,15 +5,15 @@
 // Rng it is given, so a seed fixes every tree.
 #pragma once
 
+#include <nbv/planner.h>
+#include <nbv/services.h>
+
 #include <cmath>
 #include <numbers>
 #include <sstream>
 #include <stdexcept>
 #include <string>
 #include <vector>
-
-#include <nbv/planner.h>
-#include <nbv/services.h>
 
 #include "rrt_tree.h"
 
@@ -34,18 +34,19 @@ struct Settings {
 
 class Explorer {
  public:
-  Explorer() = default;
+  // Missing services are reported by plan(), not here, so the host can configure a planner
+  // without a map (e.g. to list its parameters).
   Explorer(const Settings& settings, const Services& services)
       : settings_(settings), services_(services), rng_(services.seed) {
-    if (!services.collision || !services.view_gain)
-      throw std::invalid_argument(
-          "rrt_nbv: the host must provide services.collision and services.view_gain");
     if (!((services.workspace.max - services.workspace.min).array() >= 0.0).all())
       throw std::invalid_argument("rrt_nbv: the workspace has min > max on some axis");
     sampling_box_ = shrink(services.workspace, settings.uav_radius);
   }
 
   PlanResult plan(const PlanRequest& request) {
+    if (!services_.collision || !services_.view_gain)
+      throw std::invalid_argument(
+          "rrt_nbv: the host must provide services.collision and services.view_gain");
     const Pose& current = request.current;
     tree_.reset(current);
     attempts_ = 0;
@@ -90,8 +91,7 @@ class Explorer {
       result.status = PlanStatus::kOk;
       result.path = {tree_.node(branch.front()).pose};
       result.gain = best.value;
-      for (std::size_t i = 1; i < branch.size(); ++i)
-        memory_.push_back(tree_.node(branch[i]).pose);
+      for (std::size_t i = 1; i < branch.size(); ++i) memory_.push_back(tree_.node(branch[i]).pose);
       return result;
     }
     std::ostringstream reason;

@@ -22,10 +22,10 @@
 //   uav_radius         0.6    metres, bounding sphere for the map collision check
 //   bubble_radius      1.5    metres, unknown-is-free ball around the UAV when it needs one
 //   orientation        uniform  yaw sampling; 'uniform' (Bircher) is the only mode so far
+#include <nbv/planner.h>
+
 #include <memory>
 #include <string>
-
-#include <nbv/planner.h>
 
 #include "rrt_explorer.h"
 
@@ -51,25 +51,28 @@ class RrtNbvPlanner : public Planner {
                                      "samples per call before giving up for this step");
     s.extension_range =
         params.get<double>("extension_range", s.extension_range, "metres, longest tree edge");
-    s.lambda = params.get<double>("lambda", s.lambda, "1/m, gain discount exp(-lambda cost), eq. 11");
-    const std::string discount = params.get(
-        "discount_cost", "path", "'path' (nbvplanner: from the root) or 'edge' (eq. 11 as printed)");
+    s.lambda =
+        params.get<double>("lambda", s.lambda, "1/m, gain discount exp(-lambda cost), eq. 11");
+    const std::string discount =
+        params.get("discount_cost", "path",
+                   "'path' (nbvplanner: from the root) or 'edge' (eq. 11 as printed)");
     s.gain_range = params.get<double>("gain_range", s.gain_range,
                                       "metres, ray length for the gain (capped by camera range)");
     s.zero_gain = params.get<double>("zero_gain", s.zero_gain,
                                      "best values at or below this count as nothing to gain");
     s.uav_radius = params.get<double>("uav_radius", s.uav_radius,
                                       "metres, bounding sphere for the map collision check");
-    s.bubble_radius = params.get<double>(
-        "bubble_radius", s.bubble_radius,
-        "metres, unknown counts free this close to the UAV when its surroundings are not known free");
+    s.bubble_radius = params.get<double>("bubble_radius", s.bubble_radius,
+                                         "metres, unknown counts free this close to the UAV when "
+                                         "its surroundings are not known free");
     const std::string orientation =
         params.get("orientation", "uniform", "yaw choice: 'uniform' (Bircher)");
 
     if (s.initial_iterations < 1) badParam(params, "initial_iterations", "expected at least 1");
     if (s.cutoff_iterations < s.initial_iterations)
-      badParam(params, "cutoff_iterations", "expected at least initial_iterations (" +
-                                                std::to_string(s.initial_iterations) + ")");
+      badParam(
+          params, "cutoff_iterations",
+          "expected at least initial_iterations (" + std::to_string(s.initial_iterations) + ")");
     if (s.max_attempts < 1) badParam(params, "max_attempts", "expected at least 1");
     if (!(s.extension_range > 0.0))
       badParam(params, "extension_range", "expected a positive length in metres");
@@ -77,11 +80,15 @@ class RrtNbvPlanner : public Planner {
     if (!(s.gain_range > 0.0)) badParam(params, "gain_range", "expected a positive length");
     if (!(s.uav_radius >= 0.0)) badParam(params, "uav_radius", "expected a radius >= 0");
     if (!(s.bubble_radius >= 0.0)) badParam(params, "bubble_radius", "expected a radius >= 0");
-    if (discount == "path") s.discount = rrt::DiscountCost::kPathLength;
-    else if (discount == "edge") s.discount = rrt::DiscountCost::kEdgeLength;
-    else badParam(params, "discount_cost", "expected 'path' or 'edge', got '" + discount + "'");
+    if (discount == "path")
+      s.discount = rrt::DiscountCost::kPathLength;
+    else if (discount == "edge")
+      s.discount = rrt::DiscountCost::kEdgeLength;
+    else
+      badParam(params, "discount_cost", "expected 'path' or 'edge', got '" + discount + "'");
     if (orientation != "uniform")
-      badParam(params, "orientation", "expected 'uniform' (the only mode), got '" + orientation + "'");
+      badParam(params, "orientation",
+               "expected 'uniform' (the only mode), got '" + orientation + "'");
 
     explorer_ = std::make_unique<rrt::Explorer>(s, services);
   }

@@ -2,13 +2,13 @@
 // eq. 11 of the paper. Header-only and SDK-only so the plugin and the unit tests share it.
 #pragma once
 
+#include <nbv/services.h>
+#include <nbv/types.h>
+
 #include <algorithm>
 #include <cmath>
 #include <cstddef>
 #include <vector>
-
-#include <nbv/services.h>
-#include <nbv/types.h>
 
 namespace nbv::rrt {
 

@@ -18,7 +18,8 @@ namespace {
 class Oracle : public Segmenter {
  public:
   void configure(const Params& params, const Services& services) override {
-    confidence_ = params.get("confidence", 0.9, "probability of the ground-truth class, in [1/K, 1]");
+    confidence_ =
+        params.get("confidence", 0.9, "probability of the ground-truth class, in [1/K, 1]");
     const int k = services.classes ? services.classes->size() : 0;
     if (k > 0 && !(confidence_ >= 1.0 / k && confidence_ <= 1.0))
       throw ParamError(params.where("confidence") + ": " + params.context() +
@@ -36,10 +37,10 @@ class Oracle : public Segmenter {
     if (!input.labels.data)
       throw std::invalid_argument("oracle: needs the ground-truth label image, got none");
     if (input.labels.width != out.width || input.labels.height != out.height)
-      throw std::invalid_argument(
-          "oracle: label image is " + std::to_string(input.labels.width) + "x" +
-          std::to_string(input.labels.height) + " but the output is " + std::to_string(out.width) +
-          "x" + std::to_string(out.height));
+      throw std::invalid_argument("oracle: label image is " + std::to_string(input.labels.width) +
+                                  "x" + std::to_string(input.labels.height) +
+                                  " but the output is " + std::to_string(out.width) + "x" +
+                                  std::to_string(out.height));
     // With one class there is nothing to be unsure about.
     const float hit = k == 1 ? 1.0f : float(confidence_);
     const float rest = k == 1 ? 0.0f : float((1.0 - confidence_) / (k - 1));

@@ -42,9 +42,12 @@ class PinholeRgbd : public SensorModel {
     const double clamp_min = params.get("clamp_min", 0.1192, "lower clamping probability");
     const double clamp_max = params.get("clamp_max", 0.971, "upper clamping probability");
 
-    if (noise == "none") axial_ = false;
-    else if (noise == "axial") axial_ = true;
-    else fail(params, "noise", "'" + noise + "' is not a noise model; options: none, axial");
+    if (noise == "none")
+      axial_ = false;
+    else if (noise == "axial")
+      axial_ = true;
+    else
+      fail(params, "noise", "'" + noise + "' is not a noise model; options: none, axial");
     if (!(lambda_ >= 0.0) || !std::isfinite(lambda_))
       fail(params, "lambda", "must be a finite number >= 0, got " + std::to_string(lambda_));
     if (model != "hornung")
@@ -67,8 +70,9 @@ class PinholeRgbd : public SensorModel {
   }
 
   void applyNoise(const Camera& camera, ImageView<float> depth, Rng& rng) const override {
-    const double min_range = camera.intrinsics.min_range;
-    const double max_range = camera.intrinsics.max_range;
+    // Compared in the image's precision, so a depth written as 0.2 is "at" a 0.2 m limit.
+    const float min_range = float(camera.intrinsics.min_range);
+    const float max_range = float(camera.intrinsics.max_range);
     // Row-major, one normal draw per valid return: the stream, hence the result, depends only
     // on the image and the seed.
     for (int y = 0; y < depth.height; ++y) {
@@ -80,7 +84,8 @@ class PinholeRgbd : public SensorModel {
         }
         double z = d;
         if (axial_) z += lambda_ * z * z * rng.normal();
-        d = (z <= min_range || z >= max_range) ? 0.0f : float(z);
+        const float measured = float(z);
+        d = (measured <= min_range || measured >= max_range) ? 0.0f : measured;
       }
     }
   }

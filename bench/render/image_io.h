@@ -1,0 +1,23 @@
+// PNG output of rendered frames (OpenCV), written atomically so a reader never sees half a file.
+#pragma once
+
+#include <Eigen/Core>
+#include <string>
+#include <vector>
+
+#include "render/renderer.h"
+
+namespace nbv {
+
+// 8-bit RGB colour image.
+void writeRgbPng(const std::string& path, const Frame& frame);
+// Labels drawn with one colour per class (colours[c], linear 0..1); kNoLabel and ids without a
+// colour are black.
+void writeLabelPalettePng(const std::string& path, const Frame& frame,
+                          const std::vector<Eigen::Vector3f>& colours);
+// Labels as raw 8-bit class ids (255 = no label), for datasets.
+void writeLabelIdPng(const std::string& path, const Frame& frame);
+// Depth as 16-bit millimetres, 0 = no return; depths beyond 65.535 m saturate.
+void writeDepthPng(const std::string& path, const Frame& frame);
+
+}  // namespace nbv

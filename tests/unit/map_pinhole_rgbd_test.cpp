@@ -1,0 +1,118 @@
+// The pinhole_rgbd sensor plugin's logic, compiled in (nothing is loaded): its inverse model in
+// log-odds, the axial noise statistics (sigma = lambda z^2), range dropping and parameter checks.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <vector>
+
+#include "map/log_odds.h"
+#include "plugins/sensors/pinhole_rgbd/pinhole_rgbd.cpp"
+
+namespace nbv {
+namespace {
+
+std::unique_ptr<SensorModel> make(const Params& params) {
+  auto model = std::make_unique<PinholeRgbd>();
+  model->configure(params, Services{});
+  return model;
+}
+
+TEST(PinholeRgbd, DefaultsAreOctomapsHornungModel) {
+  Params params("sensor");
+  auto sensor = make(params);
+  const InverseModel m = sensor->inverseModel();
+  EXPECT_EQ(m.name, "hornung");
+  EXPECT_EQ(m.miss_log_odds, float(logOdds(0.4)));
+  EXPECT_EQ(m.clamp_min_log_odds, float(logOdds(0.1192)));
+  EXPECT_EQ(m.clamp_max_log_odds, float(logOdds(0.971)));
+  std::vector<float> ranges{0.5f, 3.0f, 19.0f}, hits(3);
+  sensor->hitLogOdds(ranges, hits);
+  for (float h : hits) EXPECT_EQ(h, float(logOdds(0.7)));
+  // Every parameter is documented.
+  EXPECT_EQ(params.docs().size(), 7u);
+}
+
+TEST(PinholeRgbd, NoNoiseKeepsInRangeDepthAndDropsTheRest) {
+  Params params("sensor");
+  params.set("noise", "none");
+  auto sensor = make(params);
+  Camera cam;
+  cam.intrinsics.min_range = 0.2;
+  cam.intrinsics.max_range = 20.0;
+  std::vector<float> depth{0.0f, 0.1f, 0.2f, 0.3f, 10.0f, 19.99f, 20.0f, 25.0f, std::nanf("")};
+  ImageView<float> view{depth.data(), 3, 3, 1};
+  Rng rng(1);
+  sensor->applyNoise(cam, view, rng);
+  const std::vector<float> expected{0.0f, 0.0f, 0.0f, 0.3f, 10.0f, 19.99f, 0.0f, 0.0f, 0.0f};
+  EXPECT_EQ(depth, expected);
+}
+
+TEST(PinholeRgbd, AxialNoiseHasSigmaLambdaZSquared) {
+  Params params("sensor");
+  params.set("lambda", "0.005");
+  auto sensor = make(params);
+  Camera cam;
+  cam.intrinsics.max_range = 100.0;
+  const int n = 40000;
+  std::vector<float> depth(n, 10.0f);
+  ImageView<float> view{depth.data(), 200, 200, 1};
+  Rng rng(42);
+  sensor->applyNoise(cam, view, rng);
+  double sum = 0.0, sq = 0.0;
+  for (float d : depth) {
+    sum += d;
+    sq += (d - 10.0) * (d - 10.0);
+  }
+  const double sigma = 0.005 * 10.0 * 10.0;  // 0.5 m at 10 m
+  EXPECT_NEAR(sum / n, 10.0, 5.0 * sigma / std::sqrt(double(n)));
+  EXPECT_NEAR(std::sqrt(sq / n), sigma, 0.03 * sigma);
+
+  // Same seed, same noise.
+  std::vector<float> again(n, 10.0f);
+  ImageView<float> view2{again.data(), 200, 200, 1};
+  Rng rng2(42);
+  sensor->applyNoise(cam, view2, rng2);
+  EXPECT_EQ(again, depth);
+}
+
+TEST(PinholeRgbd, RejectsBadParametersNamingTheOptions) {
+  auto expectError = [](const char* key, const char* value, const char* needle) {
+    Params params("sensor pinhole_rgbd");
+    params.set(key, value, "cfg.yaml:4");
+    try {
+      make(params);
+      ADD_FAILURE() << key << "=" << value << " was accepted";
+    } catch (const ParamError& e) {
+      const std::string what = e.what();
+      EXPECT_NE(what.find(needle), std::string::npos) << what;
+      EXPECT_NE(what.find("cfg.yaml:4"), std::string::npos) << what;
+      EXPECT_NE(what.find(key), std::string::npos) << what;
+    }
+  };
+  expectError("noise", "gaussian", "none, axial");
+  expectError("inverse_model", "axial_gaussian", "options: hornung");
+  expectError("hit", "0.4", "(0.5, 1)");
+  expectError("miss", "0.6", "(0, 0.5)");
+  expectError("clamp_min", "0.6", "(0, 0.5)");
+  expectError("clamp_max", "1.0", "(0.5, 1)");
+  expectError("lambda", "-1", ">= 0");
+}
+
+TEST(PinholeRgbd, ReadsEveryKeyItAccepts) {
+  Params params("sensor");
+  for (const char* k :
+       {"noise", "lambda", "inverse_model", "hit", "miss", "clamp_min", "clamp_max"})
+    params.set(k, std::string(k) == "noise"           ? "axial"
+                  : std::string(k) == "inverse_model" ? "hornung"
+                                                      : "0.45");
+  params.set("hit", "0.8");
+  params.set("clamp_max", "0.9");
+  params.set("typo", "1");
+  make(params);
+  const auto unread = params.unread();
+  ASSERT_EQ(unread.size(), 1u);
+  EXPECT_EQ(unread[0].first, "typo");
+}
+
+}  // namespace
+}  // namespace nbv
