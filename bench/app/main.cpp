@@ -11,6 +11,16 @@
 #include "plugin/plugin_registry.h"
 #include "scene/scene.h"
 
+namespace {
+
+// Errors the user can fix in the config, scene, plugin folders or arguments.
+bool isInputError(const std::exception& e) {
+  return dynamic_cast<const nbv::ConfigError*>(&e) || dynamic_cast<const nbv::ParamError*>(&e) ||
+         dynamic_cast<const nbv::SceneError*>(&e) || dynamic_cast<const nbv::PluginError*>(&e);
+}
+
+}  // namespace
+
 int main(int argc, char** argv) {
   CLI::App app{"nbv-bench: semantic next-best-view exploration bench for multi-camera UAVs"};
   app.set_version_flag("--version", std::string("nbv-bench ") + NBV_VERSION + " (git " +
@@ -36,21 +46,9 @@ int main(int argc, char** argv) {
   try {
     for (auto& [sub, action] : actions)
       if (sub->parsed()) return action();
-  } catch (const nbv::ConfigError& e) {
-    std::fprintf(stderr, "nbv-bench: error: %s\n", e.what());
-    return 2;
-  } catch (const nbv::ParamError& e) {
-    std::fprintf(stderr, "nbv-bench: error: %s\n", e.what());
-    return 2;
-  } catch (const nbv::SceneError& e) {
-    std::fprintf(stderr, "nbv-bench: error: %s\n", e.what());
-    return 2;
-  } catch (const nbv::PluginError& e) {
-    std::fprintf(stderr, "nbv-bench: error: %s\n", e.what());
-    return 2;
   } catch (const std::exception& e) {
     std::fprintf(stderr, "nbv-bench: error: %s\n", e.what());
-    return 1;
+    return isInputError(e) ? 2 : 1;
   }
   return 0;
 }

@@ -16,6 +16,7 @@
 #include "metrics/json_file.h"
 #include "metrics/table.h"
 #include "plugin/guarded_plugins.h"
+#include "render/image_io.h"
 
 namespace nbv {
 namespace {
@@ -27,17 +28,24 @@ double msSince(Clock::time_point t0) {
   return std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
 }
 
-// Column-friendly class name: "Harbor wall" -> "harbor_wall".
-std::string columnName(const std::string& name) {
-  std::string out;
-  for (char c : name) out += std::isalnum(static_cast<unsigned char>(c)) ? char(std::tolower(c)) : '_';
-  return out;
-}
-
 double wrapAngle(double a) {
   while (a > M_PI) a -= 2 * M_PI;
   while (a < -M_PI) a += 2 * M_PI;
   return a;
+}
+
+// images/step0007_front_rgb.png, _label.png (palette), _depth.png (16-bit mm) per camera.
+void writeImages(const fs::path& dir, int step, const Rig& rig, const std::vector<Frame>& frames,
+                 const std::vector<Eigen::Vector3f>& colours) {
+  fs::create_directories(dir);
+  char prefix[32];
+  std::snprintf(prefix, sizeof(prefix), "step%04d_", step);
+  for (std::size_t ci = 0; ci < frames.size(); ++ci) {
+    const std::string base = (dir / (prefix + rig.cameras[ci].name)).string();
+    writeRgbPng(base + "_rgb.png", frames[ci]);
+    writeLabelPalettePng(base + "_label.png", frames[ci], colours);
+    writeDepthPng(base + "_depth.png", frames[ci]);
+  }
 }
 
 }  // namespace
@@ -133,7 +141,9 @@ nlohmann::json Episode::run(const EpisodeOptions& options) {
       "map_ms",        "plan_ms",       "collisions",     "plan_status", "plan_gain"};
   for (const auto& name : classes.names) columns.push_back("occupied_" + columnName(name));
   for (const auto& name : classes.names) columns.push_back("coverage_" + columnName(name));
-  Table metrics(columns);
+  // The planner's own statistics become "planner_<key>" columns, fixed by its first answer.
+  std::vector<std::string> stat_keys;
+  Table metrics;
   Table trajectory({"iter", "sim_time_s", "x", "y", "z", "yaw", "collided"});
 
   Pose pose = scene.start;
@@ -150,6 +160,7 @@ nlohmann::json Episode::run(const EpisodeOptions& options) {
   CollisionOptions referee_radius;
 
   auto finish = [&](const std::string& status, const std::string& error) {
+    if (metrics.columns().empty()) metrics = Table(columns);
     metrics.writeCsv((out / "metrics.csv").string());
     trajectory.writeCsv((out / "trajectory.csv").string());
     manifest["status"] = status;
@@ -171,6 +182,7 @@ nlohmann::json Episode::run(const EpisodeOptions& options) {
                              rng);
       }
       const double render_ms = msSince(t0);
+      if (c.write_images) writeImages(out / "images", it, c.rig, frames, scene.class_colours);
 
       // Segment and fuse, camera by camera.
       double segment_ms = 0.0, map_ms = 0.0;
@@ -290,6 +302,19 @@ nlohmann::json Episode::run(const EpisodeOptions& options) {
       prev_entropy = counts.entropy_binary;
       row.insert(row.end(), occupied_per_class.begin(), occupied_per_class.end());
       row.insert(row.end(), coverage.begin(), coverage.end());
+      if (it == 0) {
+        for (const auto& [key, value] : plan.stats) {
+          stat_keys.push_back(key);
+          columns.push_back("planner_" + columnName(key));
+        }
+        metrics = Table(columns);
+      }
+      for (const auto& key : stat_keys) {
+        double v = std::nan("");
+        for (const auto& [k, value] : plan.stats)
+          if (k == key) v = value;
+        row.push_back(v);
+      }
       metrics.addRow(std::move(row));
 
       if (options.progress)
@@ -309,6 +334,7 @@ nlohmann::json Episode::run(const EpisodeOptions& options) {
                            s.world.surface());
     s.map.writeOt((out / "map.ot").string(), scene.class_colours);
     s.map.writePly((out / "map.ply").string(), scene.class_colours);
+    s.map.write((out / "map.nbvmap").string());
     writeJson((out / "summary.json").string(), summary);
   } catch (const std::exception& e) {
     finish("failed", e.what());

@@ -65,13 +65,13 @@ double last(const Table& t, const std::string& column) {
   return t.rows() ? t.row(t.rows() - 1)[t.index(column)] : 0.0;
 }
 
+}  // namespace
+
 std::string columnName(const std::string& name) {
   std::string out;
   for (char c : name) out += std::isalnum(static_cast<unsigned char>(c)) ? char(std::tolower(c)) : '_';
   return out;
 }
-
-}  // namespace
 
 PluginUse describePlugin(const PluginRegistry& registry, const std::string& kind,
                          const PluginConfig& config) {

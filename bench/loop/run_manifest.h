@@ -24,6 +24,9 @@ struct PluginUse {
   nlohmann::json params;  // every parameter the plugin read, with the value in effect
 };
 
+// Column-friendly class or key name: "Harbor wall" -> "harbor_wall".
+std::string columnName(const std::string& name);
+
 PluginUse describePlugin(const PluginRegistry& registry, const std::string& kind,
                          const PluginConfig& config);
 

@@ -12,6 +12,13 @@
 // - Endpoint voxels fuse the mean class distribution of their rays once per scan: pixels landing in
 //   one voxel in one scan are not independent observations (they share the view and the
 //   segmenter's receptive field), and one update per voxel per scan mirrors the occupancy update.
+// - Semantic clamping is relative to the largest class entry: after each update every entry is
+//   raised to at least (max - semantic_clamp), then all are re-expressed against the pivot (pivot
+//   entry 0). Clamping each entry to +/- c against the pivot instead would tie classes that both
+//   exceed the pivot by c (forgetting their order) and would make the posterior depend on which
+//   class is the pivot. The floor is invariant to adding a constant to all entries, so the class
+//   distribution is the same for every pivot, the argmax is never lost, and stored entries still
+//   lie in [-c, c] (the pivot sits between the floor and the max).
 // - States compare log-odds: occupied when L >= logodds(occupied_threshold) (OctoMap's
 //   isNodeOccupied uses >=, so one hit with P_hit = P_occ = 0.7 marks a voxel occupied), free when
 //   observed and L <= logodds(free_threshold), otherwise unknown.
@@ -20,7 +27,10 @@
 #include <octomap/ColorOcTree.h>
 
 #include <algorithm>
+#include <bit>
 #include <cmath>
+#include <cstring>
+#include <fstream>
 #include <iomanip>
 #include <limits>
 #include <sstream>
@@ -28,6 +38,7 @@
 
 #include "map/log_odds.h"
 #include "map/ray_keys.h"
+#include "map/ray_marks.h"
 #include "map/voxel_blocks.h"
 #include "metrics/atomic_file.h"
 
@@ -68,6 +79,8 @@ struct SemanticMap::Storage {
   std::vector<std::uint32_t> hit_count;
   std::vector<double> prob_sum;  // endpoints.size() × K
   std::vector<std::uint8_t> in_range;
+  std::vector<Eigen::Vector3f> ends;  // where each ray's free part ends
+  MarkGrid grid;
 
   void update(VoxelBlock& block, int index, float delta, const InverseModel& model) {
     float& l = block.log_odds[index];
@@ -209,19 +222,54 @@ void SemanticMap::insertScan(const ScanInput& scan, const InverseModel& model) {
     }
     return true;
   };
+  st.ends.resize(n);
   for (std::size_t i = 0; i < n; ++i) {
     const Eigen::Vector3f& p = scan.endpoints[i];
     if (st.in_range[i]) {
-      forEachRayKey(coder_, origin, p, free_voxel);
+      st.ends[i] = p;
     } else {
       // OctoMap: direction = (p - origin).normalized(); end = origin + direction * float(maxrange).
       Eigen::Vector3f d = p - origin;
       const double len = std::sqrt(double(d[0] * d[0] + d[1] * d[1] + d[2] * d[2]));
       if (len > 0) d /= float(len);
       const float r = float(max_range);
-      const Eigen::Vector3f end(origin[0] + d[0] * r, origin[1] + d[1] * r, origin[2] + d[2] * r);
-      forEachRayKey(coder_, origin, end, free_voxel);
+      st.ends[i] =
+          Eigen::Vector3f(origin[0] + d[0] * r, origin[1] + d[1] * r, origin[2] + d[2] * r);
     }
+  }
+  // Every ray ends within max_range of the origin (in range, or cut there), so the mark grid
+  // covers them all.
+  if (config_.parallel_fusion && max_range >= 0.0 &&
+      markRays(coder_, origin, st.ends, max_range, st.grid)) {
+    // Merge block by block in a fixed order: the map (and its block order) does not depend on
+    // the thread count.
+    const MarkGrid& g = st.grid;
+    const int side = g.side;
+    for (int bz = 0; bz < side; bz += kBlockSide)
+      for (int by = 0; by < side; by += kBlockSide)
+        for (int bx = 0; bx < side; bx += kBlockSide) {
+          VoxelBlock* block = nullptr;
+          for (int z = bz; z < bz + kBlockSide; ++z)
+            for (int y = by; y < by + kBlockSide; ++y) {
+              const std::uint8_t* row =
+                  &g.marks[std::size_t(bx) + std::size_t(side) * (y + std::size_t(side) * z)];
+              for (int x = 0; x < kBlockSide; ++x) {
+                if (!row[x]) continue;
+                VoxelKey key;
+                key.k[0] = std::uint16_t(g.lo[0] + bx + x);
+                key.k[1] = std::uint16_t(g.lo[1] + y);
+                key.k[2] = std::uint16_t(g.lo[2] + z);
+                if (!block) block = &st.blocks.findOrCreate(key);
+                const int index = VoxelBlock::index(key);
+                if (block->stamp[index] != scan_id) {
+                  block->stamp[index] = scan_id;
+                  st.update(*block, index, model.miss_log_odds, model);
+                }
+              }
+            }
+        }
+  } else {
+    for (std::size_t i = 0; i < n; ++i) forEachRayKey(coder_, origin, st.ends[i], free_voxel);
   }
 
   // Pass 3: endpoint updates. Sums of identical values divided by their count are exact in
@@ -243,10 +291,21 @@ void SemanticMap::insertScan(const ScanInput& scan, const InverseModel& model) {
       return p >= kProbabilityFloor ? p : kProbabilityFloor;  // also maps NaN to the floor
     };
     const double log_pivot = std::log(floored(pivot));
+    float* e = block.semantics.get() + index;
+    float top = 0.0f;  // the pivot's entry, 0 by definition
     for (int k = 0; k < num_classes; ++k) {
       if (k == pivot) continue;  // log(p_pivot / p_pivot) = 0: the pivot entry stays 0
-      float& e = block.semantics[std::size_t(k) * kBlockVoxels + index];
-      e = clampValue(e + float(std::log(floored(k)) - log_pivot), -sem_clamp, sem_clamp);
+      float& ek = e[std::size_t(k) * kBlockVoxels];
+      ek += float(std::log(floored(k)) - log_pivot);
+      top = std::max(top, ek);
+    }
+    // Clamp relative to the largest entry, then re-express against the pivot (see the header).
+    const float floor = top - sem_clamp;
+    const float pivot_entry = std::max(0.0f, floor);
+    for (int k = 0; k < num_classes; ++k) {
+      if (k == pivot) continue;
+      float& ek = e[std::size_t(k) * kBlockVoxels];
+      ek = std::max(ek, floor) - pivot_entry;
     }
     block.flags[index] |= kSemanticFlag;
   }
@@ -292,7 +351,24 @@ float SemanticMap::occupancyLogOdds(const VoxelKey& key) const {
   return block ? block->log_odds[VoxelBlock::index(key)] : 0.0f;
 }
 
+double SemanticMap::occupancyProbability(const VoxelKey& key) const {
+  return probability(occupancyLogOdds(key));
+}
+
+double SemanticMap::classEntropy(const VoxelKey& key) const {
+  const int k_count = numClasses();
+  if (k_count == 0) return 0.0;
+  float probs[kMaxClasses];
+  classProbabilities(key, std::span<float>(probs, std::size_t(k_count)));
+  double h = 0.0;
+  for (int k = 0; k < k_count; ++k)
+    if (probs[k] > 0.0f) h -= double(probs[k]) * std::log(double(probs[k]));
+  return h;
+}
+
 std::size_t SemanticMap::observedCount() const { return storage_->observed; }
+
+std::size_t SemanticMap::memoryBytes() const { return storage_->blocks.memoryBytes(numClasses()); }
 
 MapCounts SemanticMap::counts(const Bounds& bounds) const {
   MapCounts counts;
@@ -401,24 +477,31 @@ void SemanticMap::writeOt(const std::string& path,
   });
 }
 
-// Occupied voxels only; scalar_label is the argmax class, -1 when the voxel has no semantics.
+// Occupied voxels only. scalar_label is the argmax class (-1 without semantics),
+// scalar_confidence its probability (1/K without semantics), scalar_entropy the Shannon entropy of
+// the class distribution in nats (ln K without semantics).
 void SemanticMap::writePly(const std::string& path,
                            const std::vector<Eigen::Vector3f>& colours) const {
   checkColours(colours, numClasses(), "writePly");
+  const int k_count = numClasses();
   std::ostringstream body;
   body << std::setprecision(8);
   std::size_t rows = 0;
+  float probs[kMaxClasses];
   forEachObserved([&](const VoxelKey& key, const VoxelState& s) {
     if (s.occupancy != Occupancy::kOccupied) return;
     const Vec3 c = coder_.centre(key);
     int r = 128, g = 128, b = 128, label = -1;
+    double confidence = k_count > 0 ? 1.0 / k_count : 0.0;
     if (s.label != kNoLabel) {
       const Eigen::Vector3f& col = colours[s.label];
       r = toByte(col[0]), g = toByte(col[1]), b = toByte(col[2]);
       label = s.label;
+      classProbabilities(key, std::span<float>(probs, std::size_t(k_count)));
+      confidence = probs[s.label];
     }
     body << c[0] << ' ' << c[1] << ' ' << c[2] << ' ' << r << ' ' << g << ' ' << b << ' ' << label
-         << '\n';
+         << ' ' << confidence << ' ' << classEntropy(key) << '\n';
     ++rows;
   });
   writeFileAtomically(path, [&](std::ostream& out) {
@@ -426,9 +509,125 @@ void SemanticMap::writePly(const std::string& path,
         << "element vertex " << rows << "\n"
         << "property float x\nproperty float y\nproperty float z\n"
         << "property uchar red\nproperty uchar green\nproperty uchar blue\n"
-        << "property int scalar_label\nend_header\n"
+        << "property int scalar_label\nproperty float scalar_confidence\n"
+        << "property float scalar_entropy\nend_header\n"
         << body.str();
   });
+}
+
+namespace {
+
+constexpr char kNbvMapMagic[8] = {'N', 'B', 'V', 'M', 'A', 'P', '\0', '\n'};
+constexpr std::uint32_t kNbvMapVersion = 1;
+static_assert(std::endian::native == std::endian::little,
+              "map.nbvmap is written in native byte order, which must be little-endian");
+
+template <typename T>
+void put(std::ostream& out, const T& value) {
+  out.write(reinterpret_cast<const char*>(&value), sizeof(T));
+}
+
+template <typename T>
+T take(std::istream& in, const std::string& path, const char* what) {
+  T value;
+  if (!in.read(reinterpret_cast<char*>(&value), sizeof(T)))
+    throw std::runtime_error(path + ": truncated map.nbvmap file while reading " + what);
+  return value;
+}
+
+}  // namespace
+
+// Layout: magic[8], u32 version, f64 resolution, f32 occupied_threshold, f32 free_threshold,
+// f32 semantic_clamp, i32 pivot, i32 sky, u32 K, K x (u32 length, name bytes), u64 revision,
+// u64 voxel count, then per voxel: u16 key[3], u8 flags, f32 log-odds, K x f32 class log-odds
+// against the pivot (all 0 when the voxel has no semantic update).
+void SemanticMap::write(const std::string& path) const {
+  const int k_count = numClasses();
+  writeFileAtomically(path, [&](std::ostream& out) {
+    out.write(kNbvMapMagic, sizeof(kNbvMapMagic));
+    put(out, kNbvMapVersion);
+    put(out, config_.resolution);
+    put(out, config_.occupied_threshold);
+    put(out, config_.free_threshold);
+    put(out, config_.semantic_clamp);
+    put(out, std::int32_t(config_.classes.pivot));
+    put(out, std::int32_t(config_.classes.sky));
+    put(out, std::uint32_t(k_count));
+    for (const std::string& name : config_.classes.names) {
+      put(out, std::uint32_t(name.size()));
+      out.write(name.data(), std::streamsize(name.size()));
+    }
+    put(out, std::uint64_t(revision_));
+    put(out, std::uint64_t(storage_->observed));
+    for (const auto& block : storage_->blocks.blocks()) {
+      for (int v = 0; v < kBlockVoxels; ++v) {
+        if (!(block->flags[v] & kObservedFlag)) continue;
+        const VoxelKey key = block->key(v);
+        for (int a = 0; a < 3; ++a) put(out, key.k[a]);
+        put(out, block->flags[v]);
+        put(out, block->log_odds[v]);
+        for (int k = 0; k < k_count; ++k)
+          put(out, block->semantics ? block->semantics[std::size_t(k) * kBlockVoxels + v] : 0.0f);
+      }
+    }
+  });
+}
+
+SemanticMap SemanticMap::read(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw std::runtime_error("cannot open semantic map file " + path);
+  char magic[sizeof(kNbvMapMagic)];
+  if (!in.read(magic, sizeof(magic)) || std::memcmp(magic, kNbvMapMagic, sizeof(magic)) != 0)
+    throw std::runtime_error(path + " is not a map.nbvmap file (bad magic)");
+  const auto version = take<std::uint32_t>(in, path, "version");
+  if (version != kNbvMapVersion)
+    throw std::runtime_error(path + ": map.nbvmap version " + std::to_string(version) +
+                             " is not supported; this bench reads version " +
+                             std::to_string(kNbvMapVersion));
+  MapConfig config;
+  config.resolution = take<double>(in, path, "resolution");
+  config.occupied_threshold = take<float>(in, path, "occupied_threshold");
+  config.free_threshold = take<float>(in, path, "free_threshold");
+  config.semantic_clamp = take<float>(in, path, "semantic_clamp");
+  config.classes.pivot = take<std::int32_t>(in, path, "pivot");
+  config.classes.sky = take<std::int32_t>(in, path, "sky");
+  const auto k_count = take<std::uint32_t>(in, path, "class count");
+  if (k_count > std::uint32_t(kMaxClasses))
+    throw std::runtime_error(path + ": " + std::to_string(k_count) + " classes; at most " +
+                             std::to_string(kMaxClasses) + " are supported");
+  for (std::uint32_t k = 0; k < k_count; ++k) {
+    const auto length = take<std::uint32_t>(in, path, "class name length");
+    if (length > 4096) throw std::runtime_error(path + ": class name longer than 4096 bytes");
+    std::string name(length, '\0');
+    if (!in.read(name.data(), std::streamsize(length)))
+      throw std::runtime_error(path + ": truncated map.nbvmap file while reading a class name");
+    config.classes.names.push_back(std::move(name));
+  }
+  SemanticMap map(config);
+  map.revision_ = take<std::uint64_t>(in, path, "revision");
+  const auto voxels = take<std::uint64_t>(in, path, "voxel count");
+  Storage& st = *map.storage_;
+  for (std::uint64_t i = 0; i < voxels; ++i) {
+    VoxelKey key;
+    for (int a = 0; a < 3; ++a) key.k[a] = take<std::uint16_t>(in, path, "voxel key");
+    const auto flags = take<std::uint8_t>(in, path, "voxel flags");
+    const auto log_odds = take<float>(in, path, "voxel log-odds");
+    VoxelBlock& block = st.blocks.findOrCreate(key);
+    const int v = VoxelBlock::index(key);
+    if (!(block.flags[v] & kObservedFlag)) ++st.observed;
+    block.flags[v] = std::uint8_t(flags | kObservedFlag);
+    block.log_odds[v] = log_odds;
+    for (std::uint32_t k = 0; k < k_count; ++k) {
+      const auto e = take<float>(in, path, "class log-odds");
+      if (!(flags & kSemanticFlag)) continue;
+      if (!block.semantics) {
+        block.semantics = std::make_unique<float[]>(std::size_t(k_count) * kBlockVoxels);
+        std::fill_n(block.semantics.get(), std::size_t(k_count) * kBlockVoxels, 0.0f);
+      }
+      block.semantics[std::size_t(k) * kBlockVoxels + v] = e;
+    }
+  }
+  return map;
 }
 
 bool computeRayKeys(const KeyCoder& coder, const Vec3& origin, const Vec3& end,

@@ -3,6 +3,9 @@
 // clamping, so it can be compared cell for cell with octomap::OcTree and exported as .ot.
 #pragma once
 
+#include <nbv/sensor_model.h>
+#include <nbv/types.h>
+
 #include <Eigen/Core>
 #include <cstdint>
 #include <functional>
@@ -10,9 +13,6 @@
 #include <span>
 #include <string>
 #include <vector>
-
-#include <nbv/sensor_model.h>
-#include <nbv/types.h>
 
 #include "map/voxel_key.h"
 
@@ -23,8 +23,13 @@ struct MapConfig {
   float occupied_threshold = 0.7f;  // P_occ: a voxel above it counts as occupied
   float free_threshold = 0.5f;      // an observed voxel at or below it counts as free
   ClassSet classes;
-  // Semantic log-odds (relative to the pivot) are clamped to +/- this value.
+  // Class log-odds are kept within this value of the largest class entry (so the ratio of the most
+  // to the least likely class is at most e^semantic_clamp); entries against the pivot stay in
+  // [-semantic_clamp, semantic_clamp].
   float semantic_clamp = 10.0f;
+  // Free-space pass of insertScan: true traverses the rays in parallel into a dense mark grid and
+  // merges block by block (exact: the identical map); false is the serial reference path.
+  bool parallel_fusion = true;
 };
 
 // One camera's measurement, in the world frame.
@@ -41,7 +46,7 @@ struct ScanInput {
 struct MapCounts {
   std::size_t occupied = 0;
   std::size_t free = 0;
-  std::size_t unknown = 0;  // never observed, or observed but neither free nor occupied
+  std::size_t unknown = 0;      // never observed, or observed but neither free nor occupied
   double entropy_binary = 0.0;  // sum of -p ln p - (1-p) ln(1-p), nats; unknown voxels count ln 2
   double entropy_paper = 0.0;   // sum of -p ln p (eq. 14 as printed); unknown count 0.5 ln 2
 };
@@ -65,7 +70,10 @@ class SemanticMap {
   VoxelState state(const VoxelKey& key) const;
   // Class distribution of the voxel; false (and uniform) when it was never observed.
   bool classProbabilities(const VoxelKey& key, std::span<float> out) const;
-  float occupancyLogOdds(const VoxelKey& key) const;  // 0 when unobserved
+  float occupancyLogOdds(const VoxelKey& key) const;       // 0 when unobserved
+  double occupancyProbability(const VoxelKey& key) const;  // 0.5 when unobserved
+  // Shannon entropy (nats) of the class distribution; ln K when unobserved or without semantics.
+  double classEntropy(const VoxelKey& key) const;
 
   std::size_t observedCount() const;
   std::uint64_t revision() const { return revision_; }
@@ -80,6 +88,16 @@ class SemanticMap {
   // renamed.
   void writeOt(const std::string& path, const std::vector<Eigen::Vector3f>& colours) const;
   void writePly(const std::string& path, const std::vector<Eigen::Vector3f>& colours) const;
+
+  // The full map in the bench's own binary format (`map.nbvmap`, little-endian, versioned): the
+  // config (resolution, thresholds, semantic clamp, class names, pivot) and, per observed voxel,
+  // its key, flags, occupancy log-odds and K class log-odds. read() restores a map that answers
+  // every query exactly like the one written; it throws on a wrong magic, version or truncation.
+  void write(const std::string& path) const;
+  static SemanticMap read(const std::string& path);
+
+  // Bytes held by the voxel storage (blocks, hash table, semantic planes).
+  std::size_t memoryBytes() const;
 
  private:
   struct Storage;

@@ -17,7 +17,6 @@
 #include <assimp/Importer.hpp>
 #include <cctype>
 #include <filesystem>
-#include <regex>
 #include <stdexcept>
 
 namespace nbv {
@@ -31,30 +30,60 @@ std::string lowerExtension(const std::string& path) {
   return ext;
 }
 
+// The value of attribute `name` in the first `<tag ...>` of `text`, or "" when absent.
+std::string attribute(const std::string& text, const std::string& tag, const std::string& name) {
+  const std::size_t open = text.find("<" + tag);
+  if (open == std::string::npos) return "";
+  const std::size_t close = text.find('>', open);
+  const std::string element = text.substr(open, close == std::string::npos ? close : close - open);
+  std::size_t at = element.find(name);
+  while (at != std::string::npos) {
+    std::size_t i = at + name.size();
+    while (i < element.size() && std::isspace(static_cast<unsigned char>(element[i]))) ++i;
+    const bool starts_word = at > 0 && std::isspace(static_cast<unsigned char>(element[at - 1]));
+    if (starts_word && i < element.size() && element[i] == '=') {
+      ++i;
+      while (i < element.size() && std::isspace(static_cast<unsigned char>(element[i]))) ++i;
+      if (i < element.size() && (element[i] == '"' || element[i] == '\'')) {
+        const std::size_t end = element.find(element[i], i + 1);
+        if (end != std::string::npos) return element.substr(i + 1, end - i - 1);
+      }
+    }
+    at = element.find(name, at + 1);
+  }
+  return "";
+}
+
 // The document's own <asset> is the first child of <COLLADA>, so the first <asset> block is it.
 void scanColladaAsset(const std::string& bytes, ImportedMesh& out) {
+  // COLLADA's default up axis is Y when <up_axis> is absent.
+  out.up = 'y';
+  out.declares_up = true;
   const std::size_t begin = bytes.find("<asset");
   if (begin == std::string::npos) return;
   std::size_t end = bytes.find("</asset>", begin);
   if (end == std::string::npos) end = std::min(bytes.size(), begin + 4096);
   const std::string asset = bytes.substr(begin, end - begin);
-  std::smatch m;
-  static const std::regex unit_re(R"re(<unit\b[^>]*\bmeter\s*=\s*["']([^"']+)["'])re");
-  if (std::regex_search(asset, m, unit_re)) {
+  const std::string meter = attribute(asset, "unit", "meter");
+  if (!meter.empty()) {
     try {
-      const double meter = std::stod(m[1].str());
-      if (meter > 0.0) {
-        out.applied_unit = meter;
+      const double m = std::stod(meter);
+      if (m > 0.0) {
+        out.applied_unit = m;
         out.declares_unit = true;
       }
     } catch (const std::exception&) {
-      // assimp would have rejected or ignored it too; keep 1.0.
+      // assimp ignores an unreadable unit too; keep 1.0.
     }
   }
-  static const std::regex up_re(R"re(<up_axis>\s*([XYZxyz])_UP\s*</up_axis>)re");
-  // COLLADA's default up axis is Y when <up_axis> is absent.
-  out.up = std::regex_search(asset, m, up_re) ? char(std::tolower(m[1].str()[0])) : 'y';
-  out.declares_up = true;
+  const std::size_t up = asset.find("<up_axis>");
+  if (up != std::string::npos) {
+    std::size_t i = up + 9;
+    while (i < asset.size() && std::isspace(static_cast<unsigned char>(asset[i]))) ++i;
+    if (i + 3 <= asset.size() && asset.compare(i + 1, 3, "_UP") == 0 &&
+        std::string("XYZxyz").find(asset[i]) != std::string::npos)
+      out.up = char(std::tolower(static_cast<unsigned char>(asset[i])));
+  }
 }
 
 Eigen::Matrix4d toEigen(const aiMatrix4x4& a) {

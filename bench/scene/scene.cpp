@@ -32,6 +32,10 @@
 // +y becomes +z; x-up: +x becomes +z). An object whose nodes resolve to several classes becomes
 // one mesh per class, named "<object>/<class>". `hash` is FNV-1a 64 over the YAML bytes and then
 // each mesh file's bytes, in object order, as 16 hex digits.
+#if defined(__GNUC__) && !defined(__clang__) && defined(__SANITIZE_ADDRESS__)
+// GCC 12 with sanitizers reports a false -Wmaybe-uninitialized inside libstdc++'s <regex>.
+#pragma GCC diagnostic ignored "-Wmaybe-uninitialized"
+#endif
 #include "scene/scene.h"
 
 #include <yaml-cpp/yaml.h>
@@ -174,10 +178,12 @@ int matchRules(const std::vector<Rule>& rules, const std::string& name) {
 }
 
 Eigen::Matrix3d upFix(char up) {
-  // Proper rotations (det +1) that send the file's up axis to +z.
-  if (up == 'y') return Eigen::AngleAxisd(M_PI / 2, Eigen::Vector3d::UnitX()).toRotationMatrix();
-  if (up == 'x') return Eigen::AngleAxisd(-M_PI / 2, Eigen::Vector3d::UnitY()).toRotationMatrix();
-  return Eigen::Matrix3d::Identity();
+  // Exact proper rotations (det +1) that send the file's up axis to +z: Rx(90) for y-up,
+  // Ry(-90) for x-up.
+  Eigen::Matrix3d m = Eigen::Matrix3d::Identity();
+  if (up == 'y') m << 1, 0, 0, 0, 0, -1, 0, 1, 0;
+  if (up == 'x') m << 0, 0, -1, 0, 1, 0, 1, 0, 0;
+  return m;
 }
 
 void readClasses(const Reader& r,

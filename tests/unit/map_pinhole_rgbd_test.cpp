@@ -2,10 +2,12 @@
 // log-odds, the axial noise statistics (sigma = lambda z^2), range dropping and parameter checks.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <vector>
 
 #include "map/log_odds.h"
+#include "map/semantic_map.h"
 #include "plugins/sensors/pinhole_rgbd/pinhole_rgbd.cpp"
 
 namespace nbv {
@@ -29,7 +31,7 @@ TEST(PinholeRgbd, DefaultsAreOctomapsHornungModel) {
   sensor->hitLogOdds(ranges, hits);
   for (float h : hits) EXPECT_EQ(h, float(logOdds(0.7)));
   // Every parameter is documented.
-  EXPECT_EQ(params.docs().size(), 7u);
+  EXPECT_EQ(params.docs().size(), 9u);
 }
 
 TEST(PinholeRgbd, NoNoiseKeepsInRangeDepthAndDropsTheRest) {
@@ -90,18 +92,96 @@ TEST(PinholeRgbd, RejectsBadParametersNamingTheOptions) {
     }
   };
   expectError("noise", "gaussian", "none, axial");
-  expectError("inverse_model", "axial_gaussian", "options: hornung");
   expectError("hit", "0.4", "(0.5, 1)");
   expectError("miss", "0.6", "(0, 0.5)");
   expectError("clamp_min", "0.6", "(0, 0.5)");
   expectError("clamp_max", "1.0", "(0.5, 1)");
   expectError("lambda", "-1", ">= 0");
+  expectError("lambda_inverse", "-1", ">= 0");
+  expectError("p_free", "0.5", "(0, 0.5)");
+  expectError("inverse_model", "gauss", "axial_gaussian");
+}
+
+std::unique_ptr<SensorModel> makeGaussian(double resolution, const char* lambda) {
+  Params params("sensor");
+  params.set("inverse_model", "axial_gaussian");
+  params.set("lambda", lambda);
+  Services services;
+  services.map_resolution = resolution;
+  auto model = std::make_unique<PinholeRgbd>();
+  model->configure(params, services);
+  return model;
+}
+
+// Eq. 7 written as a difference of normal CDFs, independently of the plugin's erf form.
+double cdfDifference(double range, double sigma, double delta) {
+  auto cdf = [&](double x) { return 0.5 * std::erfc(-(x - range) / (sigma * std::sqrt(2.0))); };
+  return cdf(range + delta / 2.0) - cdf(range - delta / 2.0);
+}
+
+TEST(PinholeRgbd, AxialGaussianEndpointIsTheNormalMassInsideTheVoxel) {
+  auto sensor = makeGaussian(0.4, "0.005");
+  std::vector<float> ranges{2.0f, 5.0f, 7.0f, 10.0f, 15.0f}, hits(ranges.size());
+  sensor->hitLogOdds(ranges, hits);
+  for (std::size_t i = 0; i < ranges.size(); ++i) {
+    const double r = ranges[i];
+    const double p = std::clamp(cdfDifference(r, 0.005 * r * r, 0.4), 1e-6, 1.0 - 1e-6);
+    EXPECT_NEAR(hits[i], logOdds(p), 1e-4) << "range " << r;
+  }
+  // Closed form at r = 10 m: sigma = 0.5 m, P = erf(0.4 / (2 sqrt 2 0.5)) = 0.31084...
+  EXPECT_NEAR(probability(hits[3]), 0.310843, 1e-5);
+  // As printed, the model lowers occupancy at long range: P < 0.5 past ~7.7 m at 0.4 m.
+  EXPECT_GT(hits[2], 0.0f);
+  EXPECT_LT(hits[3], 0.0f);
+}
+
+TEST(PinholeRgbd, AxialGaussianFreesCellsBeforeTheEndpointAndKeepsClamping) {
+  auto sensor = makeGaussian(0.4, "0.005");
+  const InverseModel m = sensor->inverseModel();
+  EXPECT_EQ(m.name, "axial_gaussian");
+  EXPECT_EQ(m.miss_log_odds, float(logOdds(0.4)));
+  EXPECT_EQ(m.clamp_min_log_odds, float(logOdds(0.1192)));
+  EXPECT_EQ(m.clamp_max_log_odds, float(logOdds(0.971)));
+}
+
+TEST(PinholeRgbd, AxialGaussianGuardsProbabilityAwayFromOne) {
+  // lambda = 0 means sigma = 0: the whole mass lies in the endpoint voxel, P = 1, kept finite.
+  auto sensor = makeGaussian(0.4, "0");
+  std::vector<float> ranges{0.0f, 3.0f}, hits(2);
+  sensor->hitLogOdds(ranges, hits);
+  for (float h : hits) {
+    EXPECT_TRUE(std::isfinite(h));
+    EXPECT_NEAR(h, logOdds(1.0 - 1e-6), 1e-3);
+  }
+}
+
+TEST(PinholeRgbd, AxialGaussianOnTheMapUpdatesEndpointWithTheCdfDifference) {
+  // One ray along +x, 3 m: voxels before the endpoint get logodds(p_free), the endpoint eq. 7.
+  auto sensor = makeGaussian(0.4, "0.005");
+  MapConfig config;
+  SemanticMap map(config);
+  const std::vector<Eigen::Vector3f> points{{3.0f, 0.1f, 0.1f}};
+  std::vector<float> ranges{3.0f}, hits(1);
+  sensor->hitLogOdds(ranges, hits);
+  ScanInput scan;
+  scan.origin = Vec3(0.1, 0.1, 0.1);
+  scan.endpoints = points;
+  scan.hit_log_odds = hits;
+  map.insertScan(scan, sensor->inverseModel());
+  const double p_end = cdfDifference(3.0, 0.005 * 9.0, 0.4);
+  VoxelKey end;
+  ASSERT_TRUE(map.coder().key(Vec3(3.0, 0.1, 0.1), end));
+  EXPECT_NEAR(map.occupancyLogOdds(end), std::min(logOdds(p_end), logOdds(0.971)), 1e-5);
+  std::vector<VoxelKey> ray;
+  ASSERT_TRUE(computeRayKeys(map.coder(), scan.origin, Vec3(3.0, 0.1, 0.1), ray));
+  ASSERT_EQ(ray.size(), 7u);
+  for (const VoxelKey& k : ray) EXPECT_EQ(map.occupancyLogOdds(k), float(logOdds(0.4)));
 }
 
 TEST(PinholeRgbd, ReadsEveryKeyItAccepts) {
   Params params("sensor");
-  for (const char* k :
-       {"noise", "lambda", "inverse_model", "hit", "miss", "clamp_min", "clamp_max"})
+  for (const char* k : {"noise", "lambda", "inverse_model", "hit", "miss", "clamp_min", "clamp_max",
+                        "lambda_inverse", "p_free"})
     params.set(k, std::string(k) == "noise"           ? "axial"
                   : std::string(k) == "inverse_model" ? "hornung"
                                                       : "0.45");

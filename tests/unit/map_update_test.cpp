@@ -151,7 +151,8 @@ TEST(MapUpdate, RepeatedScansSaturateAtTheClampBounds) {
   EXPECT_EQ(map.observedCount(), 6u);
 }
 
-// Entry k after n identical observations p: n * log(p_k / p_pivot), clamped.
+// After n identical observations p, entry k against the most likely class m is
+// n * log(p_k / p_m), floored at -clamp (the clamp is relative to the largest entry).
 TEST(MapUpdate, RepeatedSemanticObservationsGiveTheClosedFormPosterior) {
   MapConfig config;
   config.classes = paperClasses(0);
@@ -163,28 +164,30 @@ TEST(MapUpdate, RepeatedSemanticObservationsGiveTheClosedFormPosterior) {
   for (int n = 1; n <= 20; ++n) {
     map.insertScan(ray.scan(&p), hornung());
     ASSERT_TRUE(map.classProbabilities(key(5), probs));
-    // Closed form of the entries, clamped, then their softmax.
-    double entries[5], top = -1e30, total = 0.0;
-    for (int k = 0; k < 5; ++k) {
-      entries[k] = std::clamp(n * std::log(double(p[k]) / double(p[0])), -10.0, 10.0);
-      top = std::max(top, entries[k]);
-    }
-    for (double& e : entries) total += (e = std::exp(e - top));
+    double entries[5], total = 0.0;
+    for (int k = 0; k < 5; ++k)
+      entries[k] = std::max(n * std::log(double(p[k]) / double(p[2])), -10.0);
+    for (double& e : entries) total += (e = std::exp(e));
     for (int k = 0; k < 5; ++k) EXPECT_NEAR(probs[k], entries[k] / total, 2e-5) << n << " " << k;
-    // Sky (log 2 per scan) reaches the clamp at n = 15 and ties with Vessel: the clamp relative
-    // to the pivot forgets their order, and ties go to the lowest class index.
-    EXPECT_EQ(map.state(key(5)).label, n <= 14 ? 2 : 1) << n;
-    // Before any clamp, the posterior is p_k^n / sum_j p_j^n.
-    if (n <= 5) {
+    // The most likely class is never lost to a tie, however many observations.
+    EXPECT_EQ(map.state(key(5)).label, 2) << n;
+    // Before any clamp (Harbor wall reaches the floor at n = 5), the posterior is
+    // p_k^n / sum_j p_j^n.
+    if (n <= 4) {
       double z = 0.0;
       for (float q : p) z += std::pow(double(q), n);
       for (int k = 0; k < 5; ++k) EXPECT_NEAR(probs[k], std::pow(double(p[k]), n) / z, 2e-5);
     }
+    // Sky (log 3 below Vessel per scan) is still above the floor for n <= 9, so it stays ahead of
+    // Unknown until both reach it.
+    if (n <= 9) {
+      EXPECT_GT(probs[1], probs[0]) << n;
+    }
   }
-  // log(6) * 20 and log(0.5) * 20 are far past 10: the entries sit at the bounds exactly, so the
-  // Vessel/Unknown ratio is e^10 and the Harbor wall/Unknown ratio e^-10.
-  EXPECT_NEAR(probs[2] / probs[0], std::exp(10.0), std::exp(10.0) * 1e-5);
-  EXPECT_NEAR(probs[4] / probs[0], std::exp(-10.0), std::exp(-10.0) * 1e-5);
+  // After 20 scans every other class sits at the floor: e^-10 of Vessel, tied among themselves.
+  EXPECT_NEAR(probs[0] / probs[2], std::exp(-10.0), std::exp(-10.0) * 1e-4);
+  EXPECT_NEAR(probs[1] / probs[0], 1.0, 1e-5);
+  EXPECT_NEAR(probs[4] / probs[0], 1.0, 1e-5);
   // Free voxels get no semantic update.
   EXPECT_EQ(map.state(key(2)).label, kNoLabel);
   ASSERT_TRUE(map.classProbabilities(key(2), probs));
@@ -218,6 +221,32 @@ TEST(MapUpdate, PivotChoiceDoesNotChangeClassProbabilities) {
   }
   for (const auto& r : results)
     for (int k = 0; k < 5; ++k) EXPECT_NEAR(r[k], prod[k] / z, 1e-6) << k;
+}
+
+// With the clamp active (many confident, conflicting observations), the distribution still does
+// not depend on the pivot and the most likely class keeps the lead.
+TEST(MapUpdate, PivotChoiceDoesNotMatterUnderClamping) {
+  const std::vector<std::vector<float>> observations{{0.01f, 0.02f, 0.9f, 0.05f, 0.02f},
+                                                     {0.01f, 0.3f, 0.6f, 0.08f, 0.01f},
+                                                     {0.7f, 0.1f, 0.1f, 0.05f, 0.05f}};
+  std::vector<std::vector<float>> results;
+  for (int pivot : {0, 1, 2, 4}) {
+    MapConfig config;
+    config.classes = paperClasses(pivot);
+    config.semantic_clamp = 6.0f;
+    SemanticMap map(config);
+    OneRay ray;
+    for (int round = 0; round < 4; ++round)
+      for (const auto& p : observations) map.insertScan(ray.scan(&p), hornung());
+    std::vector<float> probs(5);
+    ASSERT_TRUE(map.classProbabilities(key(5), probs));
+    EXPECT_EQ(map.state(key(5)).label, 2) << pivot;
+    // Every entry lies within the clamp of the largest.
+    for (float q : probs) EXPECT_GE(std::log(q / probs[2]), -6.0f - 1e-4f) << pivot;
+    results.push_back(probs);
+  }
+  for (std::size_t r = 1; r < results.size(); ++r)
+    for (int k = 0; k < 5; ++k) EXPECT_NEAR(results[r][k], results[0][k], 1e-5) << r << " " << k;
 }
 
 TEST(MapUpdate, ZeroProbabilitiesStayFinite) {
@@ -404,7 +433,8 @@ TEST(MapUpdate, PlyHasHeaderAndOneRowPerOccupiedVoxel) {
       "ply\nformat ascii 1.0\ncomment nbv-bench semantic map, occupied voxel centres\n"
       "element vertex 2\nproperty float x\nproperty float y\nproperty float z\n"
       "property uchar red\nproperty uchar green\nproperty uchar blue\n"
-      "property int scalar_label\nend_header\n";
+      "property int scalar_label\nproperty float scalar_confidence\n"
+      "property float scalar_entropy\nend_header\n";
   const std::string all = text.str();
   ASSERT_EQ(all.substr(0, header.size()), header);
   std::istringstream rows(all.substr(header.size()));
@@ -413,8 +443,69 @@ TEST(MapUpdate, PlyHasHeaderAndOneRowPerOccupiedVoxel) {
   while (std::getline(rows, line)) lines.push_back(line);
   ASSERT_EQ(lines.size(), 2u);
   std::sort(lines.begin(), lines.end());
-  EXPECT_EQ(lines[0], "0.2 2.2 0.2 102 77 51 2");
-  EXPECT_EQ(lines[1], "2.2 0.2 0.2 255 0 0 3");
+  EXPECT_EQ(lines[0].substr(0, 24), "0.2 2.2 0.2 102 77 51 2 ");
+  EXPECT_EQ(lines[1].substr(0, 22), "2.2 0.2 0.2 255 0 0 3 ");
+  // One observation: confidence is its top probability, entropy its Shannon entropy.
+  const double entropy = -(0.6 * std::log(0.6) + 4 * 0.1 * std::log(0.1));
+  for (const std::string& l : lines) {
+    std::istringstream row(l);
+    double x, y, z, confidence, h;
+    int r, g, b, label;
+    row >> x >> y >> z >> r >> g >> b >> label >> confidence >> h;
+    ASSERT_TRUE(bool(row)) << l;
+    EXPECT_NEAR(confidence, 0.6, 1e-6) << l;
+    EXPECT_NEAR(h, entropy, 1e-5) << l;
+  }
+  std::filesystem::remove(path);
+}
+
+TEST(MapUpdate, NbvmapRoundTripRestoresEveryVoxel) {
+  MapConfig config;
+  config.classes = paperClasses(2);
+  config.semantic_clamp = 7.5f;
+  config.resolution = 0.25;
+  SemanticMap map(config);
+  std::vector<Eigen::Vector3f> pts{{2.2f, 0.2f, 0.2f}, {0.2f, 2.2f, 0.2f}, {-1.3f, 0.7f, 3.1f}};
+  std::vector<float> hits{kHit, kHit, kHit};
+  std::vector<float> probs{0.1f, 0.1f, 0.1f, 0.6f, 0.1f, 0.1f, 0.1f, 0.6f,
+                           0.1f, 0.1f, 0.3f, 0.3f, 0.2f, 0.1f, 0.1f};
+  ScanInput s;
+  s.origin = Vec3(0.2, 0.2, 0.2);
+  s.endpoints = pts;
+  s.hit_log_odds = hits;
+  s.class_probs = probs;
+  map.insertScan(s, hornung());
+  s.class_probs = {};
+  map.insertScan(s, hornung());  // occupancy only: semantic entries stay as they are
+  const std::string path = tempPath("map.nbvmap");
+  map.write(path);
+  const SemanticMap back = SemanticMap::read(path);
+  EXPECT_EQ(back.config().resolution, 0.25);
+  EXPECT_EQ(back.config().semantic_clamp, 7.5f);
+  EXPECT_EQ(back.config().classes.names, config.classes.names);
+  EXPECT_EQ(back.config().classes.pivot, 2);
+  EXPECT_EQ(back.revision(), map.revision());
+  ASSERT_EQ(back.observedCount(), map.observedCount());
+  std::size_t visited = 0;
+  std::vector<float> a(5), b(5);
+  map.forEachObserved([&](const VoxelKey& key, const VoxelState& st) {
+    ++visited;
+    const VoxelState bt = back.state(key);
+    EXPECT_TRUE(bt.observed);
+    EXPECT_EQ(bt.occupancy, st.occupancy);
+    EXPECT_EQ(bt.label, st.label);
+    EXPECT_EQ(back.occupancyLogOdds(key), map.occupancyLogOdds(key));
+    map.classProbabilities(key, a);
+    back.classProbabilities(key, b);
+    EXPECT_EQ(a, b);
+  });
+  EXPECT_EQ(visited, map.observedCount());
+  // A corrupt or foreign file is refused with a message.
+  {
+    std::ofstream bad(path, std::ios::binary | std::ios::trunc);
+    bad << "ply\n";
+  }
+  EXPECT_THROW(SemanticMap::read(path), std::runtime_error);
   std::filesystem::remove(path);
 }
 

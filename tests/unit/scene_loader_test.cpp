@@ -172,6 +172,13 @@ TEST_F(SceneLoaderTest, ColladaWithoutUpAxisIsYUp) {
   expectVertices(s, {{1, 0, 0}, {0, 0, 2}, {0, -3, 0}});
 }
 
+TEST_F(SceneLoaderTest, ColladaXUp) {
+  write("tri.dae", dae("<unit name='metre' meter = '1'/> <up_axis> X_UP </up_axis>"));
+  const auto s = loadScene(scene("  - {name: t, mesh: tri.dae}\n"));
+  // File +x becomes world +z, file +z becomes world -x.
+  expectVertices(s, {{0, 0, 1}, {0, 2, 0}, {-3, 0, 0}});
+}
+
 TEST_F(SceneLoaderTest, ColladaUnitsAndUpOverridden) {
   write("tri.dae", dae(R"(<unit meter="0.01"/><up_axis>Y_UP</up_axis>)"));
   // The scene says the file is in 2 cm units and already z-up: the declared unit and axis yield.

@@ -1,0 +1,343 @@
+// Map fusion speed and parity against OctoMap, on real rendered scans.
+//
+// Scans: the scene of NBV_BENCH_SCENE, else scenes/shipyard/scene.yaml, else
+// scenes/ci_dock/scene.yaml; rig M3 (512 x 288 per camera), ideal depth, poses on a grid inside
+// the workspace at mid height with varied headings. Every variant inserts the same points with the
+// same origin and max range (the camera's) into a fresh map per iteration:
+//   octomap_exact        octomap::OcTree::insertPointCloud (discretize = false)
+//   octomap_discretized  the same with discretize = true (endpoint de-duplication; not exact)
+//   ours_hornung         SemanticMap::insertScan, OctoMap's model (exact: same keys and log-odds)
+//   ours_gaussian_k5     the axial Gaussian model (eqs. 6-7) with K = 5 class fusion
+// At the end it prints the parity of ours_hornung with octomap_exact (free / occupied / unknown
+// per workspace voxel), points/s, ms per scan, bytes per voxel, memory, and the lines
+//   ratio fusion_vs_octomap <x>, ratio fusion_vs_octomap_discretized <x>,
+//   parity fusion_vs_octomap <fraction>.
+// `--quick` (or NBV_BENCH_QUICK=1) uses fewer poses and iterations (well under a minute).
+#include <benchmark/benchmark.h>
+#include <octomap/OcTree.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <cstring>
+#include <filesystem>
+#include <limits>
+#include <map>
+#include <string>
+#include <vector>
+
+#include "../../plugins/sensors/pinhole_rgbd/pinhole_rgbd.cpp"
+#include "loop/world.h"
+#include "map/log_odds.h"
+#include "map/semantic_map.h"
+#include "render/renderer.h"
+#include "render/rig.h"
+
+namespace nbv {
+namespace {
+
+constexpr double kResolution = 0.4;
+constexpr int kClasses = 5;
+
+struct Scan {
+  Vec3 origin;
+  std::vector<Eigen::Vector3f> points;
+  std::vector<float> ranges;
+  std::vector<float> class_probs;  // points x kClasses
+  double max_range = 20.0;
+};
+
+struct Setup {
+  std::string scene_path;
+  Bounds workspace;
+  std::vector<Scan> scans;
+  std::size_t points = 0;
+  int iterations = 3;
+};
+
+Setup& setup() {
+  static Setup s;
+  return s;
+}
+
+std::map<std::string, double>& bestSeconds() {
+  static std::map<std::string, double> m;
+  return m;
+}
+
+std::string scenePath() {
+  if (const char* env = std::getenv("NBV_BENCH_SCENE")) return env;
+  for (const char* rel : {"scenes/shipyard/scene.yaml", "scenes/ci_dock/scene.yaml"}) {
+    for (const char* root : {".", "..", "../.."}) {
+      const std::filesystem::path p = std::filesystem::path(root) / rel;
+      if (std::filesystem::exists(p)) return p.string();
+    }
+  }
+  throw std::runtime_error(
+      "no scene found: set NBV_BENCH_SCENE to a scene.yaml, or run from the repository root");
+}
+
+void prepare(bool quick) {
+  Setup& s = setup();
+  s.scene_path = scenePath();
+  World world(s.scene_path, kResolution);
+  s.workspace = world.scene().workspace;
+  const Rig rig = rigPreset("M3");
+  const int grid = quick ? 2 : 3;
+  const Bounds& ws = s.workspace;
+  std::vector<Frame> frames;
+  for (int i = 0; i < grid; ++i) {
+    for (int j = 0; j < grid; ++j) {
+      Pose pose;
+      pose.position = Vec3(ws.min[0] + (ws.max[0] - ws.min[0]) * (i + 0.5) / grid,
+                           ws.min[1] + (ws.max[1] - ws.min[1]) * (j + 0.5) / grid,
+                           0.5 * (ws.min[2] + ws.max[2]));
+      pose.yaw = 0.7 * (i * grid + j);
+      world.renderer().renderRig(rig, pose, frames);
+      for (std::size_t c = 0; c < frames.size(); ++c) {
+        const Frame& f = frames[c];
+        const CameraIntrinsics& k = rig.cameras[c].intrinsics;
+        Scan scan;
+        scan.origin = f.world_T_camera.translation();
+        scan.max_range = k.max_range;
+        for (int y = 0; y < f.height; ++y)
+          for (int x = 0; x < f.width; ++x) {
+            const std::size_t idx = std::size_t(y) * f.width + x;
+            const float d = f.depth[idx];
+            if (!(d > 0.0f)) continue;
+            const Vec3 pc = pixelRay(k, x, y) * double(d);
+            scan.points.push_back((f.world_T_camera * pc).cast<float>());
+            scan.ranges.push_back(float(pc.norm()));
+            // An oracle-like segmenter: 0.9 on the rendered label (folded to K classes).
+            const int label = f.labels.empty() ? 0 : int(f.labels[idx]) % kClasses;
+            for (int q = 0; q < kClasses; ++q)
+              scan.class_probs.push_back(q == label ? 0.9f : 0.1f / (kClasses - 1));
+          }
+        s.points += scan.points.size();
+        s.scans.push_back(std::move(scan));
+      }
+    }
+  }
+  s.iterations = quick ? 2 : 5;
+}
+
+octomap::Pointcloud cloudOf(const Scan& scan) {
+  octomap::Pointcloud cloud;
+  cloud.reserve(scan.points.size());
+  for (const auto& p : scan.points) cloud.push_back(p[0], p[1], p[2]);
+  return cloud;
+}
+
+InverseModel hornungOf(const octomap::OcTree& tree) {
+  InverseModel m;
+  m.name = "hornung";
+  m.miss_log_odds = tree.getProbMissLog();
+  m.clamp_min_log_odds = tree.getClampingThresMinLog();
+  m.clamp_max_log_odds = tree.getClampingThresMaxLog();
+  return m;
+}
+
+MapConfig mapConfig(int classes) {
+  MapConfig c;
+  c.resolution = kResolution;
+  for (int k = 0; k < classes; ++k) c.classes.names.push_back("class" + std::to_string(k));
+  return c;
+}
+
+using Clock = std::chrono::steady_clock;
+
+void record(const std::string& name, Clock::time_point t0) {
+  const double s = std::chrono::duration<double>(Clock::now() - t0).count();
+  auto [it, fresh] = bestSeconds().emplace(name, s);
+  if (!fresh) it->second = std::min(it->second, s);
+}
+
+void insertOctomap(octomap::OcTree& tree, const std::vector<octomap::Pointcloud>& clouds,
+                   bool discretize) {
+  const Setup& s = setup();
+  for (std::size_t i = 0; i < s.scans.size(); ++i) {
+    const Vec3& o = s.scans[i].origin;
+    tree.insertPointCloud(clouds[i], octomap::point3d(float(o[0]), float(o[1]), float(o[2])),
+                          s.scans[i].max_range, false, discretize);
+  }
+}
+
+void BM_Octomap(benchmark::State& state, bool discretize) {
+  const Setup& s = setup();
+  std::vector<octomap::Pointcloud> clouds;
+  for (const Scan& scan : s.scans) clouds.push_back(cloudOf(scan));
+  for (auto _ : state) {
+    const auto t0 = Clock::now();
+    octomap::OcTree tree(kResolution);
+    insertOctomap(tree, clouds, discretize);
+    benchmark::DoNotOptimize(tree.size());
+    record(discretize ? "octomap_discretized" : "octomap_exact", t0);
+  }
+  state.counters["points_per_s"] =
+      benchmark::Counter(double(s.points), benchmark::Counter::kIsIterationInvariantRate);
+}
+
+void insertOurs(SemanticMap& map, const InverseModel& model, const SensorModel* gaussian) {
+  std::vector<float> hits;
+  for (const Scan& scan : setup().scans) {
+    hits.resize(scan.points.size());
+    if (gaussian)
+      gaussian->hitLogOdds(scan.ranges, hits);
+    else
+      std::fill(hits.begin(), hits.end(), float(logOdds(0.7)));
+    ScanInput in;
+    in.origin = scan.origin;
+    in.endpoints = scan.points;
+    in.hit_log_odds = hits;
+    if (gaussian) in.class_probs = scan.class_probs;
+    in.max_range = scan.max_range;
+    map.insertScan(in, model);
+  }
+}
+
+std::unique_ptr<SensorModel> gaussianSensor() {
+  Params params("sensor");
+  params.set("inverse_model", "axial_gaussian");
+  Services services;
+  services.map_resolution = kResolution;
+  auto sensor = std::make_unique<PinholeRgbd>();
+  sensor->configure(params, services);
+  return sensor;
+}
+
+void BM_Ours(benchmark::State& state, bool gaussian) {
+  const Setup& s = setup();
+  const octomap::OcTree reference(kResolution);
+  const auto sensor = gaussian ? gaussianSensor() : nullptr;
+  const InverseModel model = gaussian ? sensor->inverseModel() : hornungOf(reference);
+  for (auto _ : state) {
+    const auto t0 = Clock::now();
+    SemanticMap map(mapConfig(gaussian ? kClasses : 0));
+    insertOurs(map, model, sensor.get());
+    benchmark::DoNotOptimize(map.observedCount());
+    record(gaussian ? "ours_gaussian_k5" : "ours_hornung", t0);
+  }
+  state.counters["points_per_s"] =
+      benchmark::Counter(double(s.points), benchmark::Counter::kIsIterationInvariantRate);
+}
+
+// Three-state class of a log-odds value, the same rule for both maps (semantic_map.cpp).
+Occupancy classify(bool known, float l, float occupied, float free) {
+  if (!known) return Occupancy::kUnknown;
+  return l >= occupied ? Occupancy::kOccupied : l <= free ? Occupancy::kFree : Occupancy::kUnknown;
+}
+
+struct Parity {
+  std::size_t voxels = 0, agree = 0, known = 0, known_agree = 0;
+};
+
+Parity parity(const SemanticMap& map, const octomap::OcTree& tree) {
+  const float occupied = float(logOdds(0.7)), free = 0.0f;
+  const KeyCoder& coder = map.coder();
+  const Bounds& ws = setup().workspace;
+  const VoxelKey lo = coder.key(ws.min), hi = coder.key(ws.max);
+  Parity p;
+  for (int x = lo.k[0]; x <= hi.k[0]; ++x)
+    for (int y = lo.k[1]; y <= hi.k[1]; ++y)
+      for (int z = lo.k[2]; z <= hi.k[2]; ++z) {
+        VoxelKey key;
+        key.k[0] = std::uint16_t(x), key.k[1] = std::uint16_t(y), key.k[2] = std::uint16_t(z);
+        if (!ws.contains(coder.centre(key))) continue;
+        const VoxelState ours = map.state(key);
+        const octomap::OcTreeNode* node =
+            tree.search(octomap::OcTreeKey(key.k[0], key.k[1], key.k[2]));
+        const Occupancy a = classify(ours.observed, map.occupancyLogOdds(key), occupied, free);
+        const Occupancy b =
+            classify(node != nullptr, node ? node->getLogOdds() : 0.0f, occupied, free);
+        ++p.voxels;
+        p.agree += a == b;
+        if (ours.observed || node) {
+          ++p.known;
+          p.known_agree += a == b;
+        }
+      }
+  return p;
+}
+
+void report() {
+  const Setup& s = setup();
+  const auto& t = bestSeconds();
+  auto get = [&](const char* n) {
+    const auto it = t.find(n);
+    return it == t.end() ? std::numeric_limits<double>::quiet_NaN() : it->second;
+  };
+  const double scans = double(s.scans.size());
+  std::printf("\nscene %s: %zu scans (M3, 512x288), %zu points, %.0f points/scan\n",
+              s.scene_path.c_str(), s.scans.size(), s.points, double(s.points) / scans);
+  for (const char* n : {"octomap_exact", "octomap_discretized", "ours_hornung", "ours_gaussian_k5"})
+    std::printf("%-20s %8.2f ms/scan %8.2f Mpoints/s\n", n, 1e3 * get(n) / scans,
+                double(s.points) / get(n) / 1e6);
+
+  octomap::OcTree tree(kResolution);
+  std::vector<octomap::Pointcloud> clouds;
+  for (const Scan& scan : s.scans) clouds.push_back(cloudOf(scan));
+  insertOctomap(tree, clouds, false);
+  SemanticMap map(mapConfig(0));
+  insertOurs(map, hornungOf(tree), nullptr);
+  const Parity p = parity(map, tree);
+  SemanticMap semantic(mapConfig(kClasses));
+  const auto sensor = gaussianSensor();
+  insertOurs(semantic, sensor->inverseModel(), sensor.get());
+
+  std::printf("workspace voxels %zu, agreeing %zu; known to either %zu, agreeing %zu (%.4f)\n",
+              p.voxels, p.agree, p.known, p.known_agree, double(p.known_agree) / p.known);
+  std::printf("memory ours (K=0) %.1f MB for %zu observed voxels: %.1f B/voxel\n",
+              map.memoryBytes() / 1e6, map.observedCount(),
+              double(map.memoryBytes()) / map.observedCount());
+  std::printf("memory ours (K=5) %.1f MB for %zu observed voxels: %.1f B/voxel\n",
+              semantic.memoryBytes() / 1e6, semantic.observedCount(),
+              double(semantic.memoryBytes()) / semantic.observedCount());
+  std::printf("memory octomap    %.1f MB for %zu nodes: %.1f B/leaf\n", tree.memoryUsage() / 1e6,
+              tree.size(), double(tree.memoryUsage()) / tree.getNumLeafNodes());
+  std::printf("cost gaussian_k5 / hornung %.2f\n", get("ours_gaussian_k5") / get("ours_hornung"));
+  std::printf("ratio fusion_vs_octomap %.2f\n", get("octomap_exact") / get("ours_hornung"));
+  std::printf("ratio fusion_vs_octomap_discretized %.2f\n",
+              get("octomap_discretized") / get("ours_hornung"));
+  std::printf("parity fusion_vs_octomap %.5f\n", double(p.agree) / p.voxels);
+}
+
+}  // namespace
+}  // namespace nbv
+
+int main(int argc, char** argv) {
+  bool quick = std::getenv("NBV_BENCH_QUICK") && std::string(std::getenv("NBV_BENCH_QUICK")) == "1";
+  std::vector<char*> args;
+  for (int i = 0; i < argc; ++i) {
+    if (std::strcmp(argv[i], "--quick") == 0)
+      quick = true;
+    else
+      args.push_back(argv[i]);
+  }
+  int n = int(args.size());
+  try {
+    nbv::prepare(quick);
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "fusion_benchmark: %s\n", e.what());
+    return 2;
+  }
+  const int iters = nbv::setup().iterations;
+  benchmark::RegisterBenchmark("octomap_exact", nbv::BM_Octomap, false)
+      ->Iterations(iters)
+      ->Unit(benchmark::kMillisecond);
+  benchmark::RegisterBenchmark("octomap_discretized", nbv::BM_Octomap, true)
+      ->Iterations(iters)
+      ->Unit(benchmark::kMillisecond);
+  benchmark::RegisterBenchmark("ours_hornung", nbv::BM_Ours, false)
+      ->Iterations(iters)
+      ->Unit(benchmark::kMillisecond);
+  benchmark::RegisterBenchmark("ours_gaussian_k5", nbv::BM_Ours, true)
+      ->Iterations(iters)
+      ->Unit(benchmark::kMillisecond);
+  benchmark::Initialize(&n, args.data());
+  benchmark::RunSpecifiedBenchmarks();
+  benchmark::Shutdown();
+  nbv::report();
+  return 0;
+}

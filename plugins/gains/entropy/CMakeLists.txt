@@ -1,0 +1,1 @@
+nbv_bench_plugin(nbv_gain_entropy entropy.cpp)

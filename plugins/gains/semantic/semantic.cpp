@@ -1,0 +1,20 @@
+// gain `semantic` — the paper's semantic-weighted information gain, eq. 18:
+//   I_g(m_i) = H^o(m_i) * sum_k w_k H_k(m_i),  H_k = -p_k ln p_k (eq. 16),  sum_k w_k = 1,
+// with H^o the occupancy entropy of eq. 14 (or binary, `entropy: binary`) and p_k the voxel's
+// class distribution from the map (uniform for a voxel never observed, so the weights only matter
+// once a voxel's class is partly known: that is how the bias steers towards a class).
+//
+// Weights go by class name. `preset: uniform` (eq. 25) gives every class the same weight;
+// `preset: vessel_bias` (eq. 26) gives Vessel 0.6 and every other class 0.1. `weights: {Name: w}`
+// overrides single classes on top of the preset. The weights in effect are normalised to sum 1
+// as eq. 18 requires; the paper's uniform preset, 0.25 x 5 = 1.25, does not (a slip).
+//
+// Parameters:
+//   preset         uniform  'uniform' or 'vessel_bias'
+//   weights.<C>    preset   weight of class C before normalisation (every class is listed)
+//   entropy        paper    'paper' (eq. 14 as printed) or 'binary'
+//   volume_factor  false    multiply by the voxel volume (m^3)
+#include "semantic_gain.h"
+
+NBV_GAIN_PLUGIN(nbv::SemanticGain, "semantic", "1.0.0",
+                "paper eq. 18: occupancy entropy x class-weighted semantic entropy")

@@ -1,0 +1,203 @@
+// The panorama (fast) gain evaluator against the reference (nbvplanner-style) evaluator on small
+// maps: same visible voxels up to the ray sampling, same gains within a few percent, the same best
+// yaw, and no stale values after the map changes.
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+#include <numbers>
+#include <vector>
+
+#include "map/panorama_view_gain.h"
+#include "map/reference_view_gain.h"
+#include "map/semantic_map.h"
+#include "plugins/gains/bircher/bircher_gain.h"
+#include "plugins/gains/entropy/entropy_gain.h"
+
+namespace nbv {
+namespace {
+
+constexpr double kRange = 4.0;
+
+// A camera looking along body `forward` (horizontal), 60 x 40 degrees-ish.
+Camera camera(const std::string& name, double azimuth, const Vec3& offset) {
+  Camera c;
+  c.name = name;
+  c.intrinsics.width = 80;
+  c.intrinsics.height = 48;
+  c.intrinsics.fx = c.intrinsics.fy = 60.0;
+  c.intrinsics.cx = 40.0;
+  c.intrinsics.cy = 24.0;
+  c.intrinsics.max_range = kRange;
+  Eigen::Matrix3d r;  // camera x right, y down, z forward -> body -y, -z, +x, then turned
+  r.col(0) = Vec3(0, -1, 0);
+  r.col(1) = Vec3(0, 0, -1);
+  r.col(2) = Vec3(1, 0, 0);
+  c.body_T_camera = Transform::Identity();
+  c.body_T_camera.linear() = Eigen::AngleAxisd(azimuth, Vec3::UnitZ()).toRotationMatrix() * r;
+  c.body_T_camera.translation() = offset;
+  return c;
+}
+
+Rig rig3(double offset) {
+  Rig rig;
+  rig.name = "custom";
+  const double q = std::numbers::pi / 2;
+  rig.cameras = {camera("front", 0.0, Vec3(offset, 0, 0)), camera("left", q, Vec3(0, offset, 0)),
+                 camera("right", -q, Vec3(0, -offset, 0))};
+  return rig;
+}
+
+Bounds workspace() { return Bounds{Vec3(-6, -6, -2), Vec3(6, 6, 2)}; }
+
+std::vector<double> yawSet(int n) {
+  std::vector<double> yaws;
+  for (int i = 0; i < n; ++i) yaws.push_back(-std::numbers::pi + 2 * std::numbers::pi * i / n);
+  return yaws;
+}
+
+class PanoramaGainTest : public ::testing::Test {
+ protected:
+  PanoramaGainTest() : map_(config()) {
+    bircher_.configure(Params("gain"), Services{});
+    entropy_.configure(Params("gain"), Services{});
+  }
+  static MapConfig config() {
+    MapConfig c;
+    c.resolution = 0.4;
+    return c;
+  }
+  // Occupied wall at x = 2.2 and a pillar at (-1.5, 1.5), scanned from the origin so the space in
+  // front of them is known free and the space behind them unknown.
+  void buildScene() {
+    std::vector<Eigen::Vector3f> endpoints;
+    for (int iy = -20; iy <= 20; ++iy)
+      for (int iz = -15; iz <= 15; ++iz) endpoints.emplace_back(2.2f, 0.1f * iy, 0.1f * iz);
+    for (int iz = -15; iz <= 15; ++iz)
+      for (int a = 0; a < 8; ++a)
+        endpoints.emplace_back(-1.5f + 0.1f * (a % 3), 1.5f + 0.1f * (a / 3), 0.1f * iz);
+    insert(Vec3(0.05, 0.02, 0.03), endpoints);
+  }
+  void insert(const Vec3& origin, const std::vector<Eigen::Vector3f>& endpoints) {
+    const std::vector<float> hits(endpoints.size(), 2.0f);
+    ScanInput scan;
+    scan.origin = origin;
+    scan.endpoints = endpoints;
+    scan.hit_log_odds = hits;
+    scan.max_range = 50.0;
+    InverseModel model;
+    model.name = "test";
+    map_.insertScan(scan, model);
+  }
+
+  SemanticMap map_;
+  BircherGain bircher_;
+  EntropyGain entropy_;
+};
+
+TEST_F(PanoramaGainTest, EmptyMapSeesTheSameVoxelsAsTheReference) {
+  const Rig rig = rig3(0.0);
+  const PanoramaViewGain fast(map_, rig, bircher_, workspace());
+  const ReferenceViewGain reference(map_, rig, bircher_, workspace());
+  for (double yaw : {0.0, 0.7, -2.4}) {
+    std::vector<VoxelKey> a, b;
+    fast.visibleVoxels(Vec3(0.13, 0.27, 0.31), yaw, {}, a);
+    reference.visibleVoxels(Vec3(0.13, 0.27, 0.31), yaw, {}, b);
+    ASSERT_GT(b.size(), 1000u);
+    std::vector<VoxelKey> missing;
+    std::set_difference(b.begin(), b.end(), a.begin(), a.end(), std::back_inserter(missing),
+                        [](const VoxelKey& x, const VoxelKey& y) { return x.packed() < y.packed(); });
+    // The fast set is a subset of the reference's (same centre test) and misses at most a few
+    // voxels no panorama ray happens to cross.
+    EXPECT_LE(a.size(), b.size());
+    EXPECT_LE(double(missing.size()), 0.01 * double(b.size())) << "yaw " << yaw;
+  }
+}
+
+TEST_F(PanoramaGainTest, GainsAndBestYawAgreeWithOcclusion) {
+  buildScene();
+  const Rig rig = rig3(0.1);
+  const std::vector<double> yaws = yawSet(8);
+  for (const GainFunction* gain : {static_cast<const GainFunction*>(&bircher_),
+                                   static_cast<const GainFunction*>(&entropy_)}) {
+    const PanoramaViewGain fast(map_, rig, *gain, workspace());
+    const ReferenceViewGain reference(map_, rig, *gain, workspace());
+    for (const Vec3& p : {Vec3(0.13, 0.27, 0.31), Vec3(-0.5, -1.0, 0.0), Vec3(1.0, 1.0, -0.5)}) {
+      std::vector<double> g_fast(yaws.size()), g_ref(yaws.size());
+      fast.evaluate(p, yaws, g_fast, {});
+      reference.evaluate(p, yaws, g_ref, {});
+      for (std::size_t i = 0; i < yaws.size(); ++i) {
+        ASSERT_GT(g_ref[i], 0.0);
+        EXPECT_NEAR(g_fast[i] / g_ref[i], 1.0, 0.05) << "position " << p.transpose() << " yaw "
+                                                     << yaws[i];
+      }
+      const auto best = [](const std::vector<double>& g) {
+        return std::max_element(g.begin(), g.end()) - g.begin();
+      };
+      EXPECT_EQ(best(g_fast), best(g_ref)) << "position " << p.transpose();
+    }
+  }
+}
+
+TEST_F(PanoramaGainTest, OccludedVoxelsDoNotCount) {
+  buildScene();
+  const Rig rig = rig3(0.0);
+  const PanoramaViewGain fast(map_, rig, bircher_, workspace());
+  std::vector<VoxelKey> keys;
+  fast.visibleVoxels(Vec3(0.13, 0.27, 0.31), 0.0, {}, keys);
+  for (const VoxelKey& k : keys) {
+    const Vec3 c = map_.coder().centre(k);
+    // Straight behind the wall (x > 2.4, |y| < 1, |z| < 0.8 as seen from near the origin).
+    EXPECT_FALSE(c.x() > 2.8 && std::abs(c.y()) < 0.8 && std::abs(c.z()) < 0.6)
+        << "sees through the wall at " << c.transpose();
+  }
+}
+
+TEST_F(PanoramaGainTest, SingleYawAndRepeatedCallsMatchTheBatch) {
+  buildScene();
+  const PanoramaViewGain fast(map_, rig3(0.1), entropy_, workspace());
+  const std::vector<double> yaws = yawSet(6);
+  std::vector<double> batch(yaws.size()), again(yaws.size());
+  fast.evaluate(Vec3(-0.5, 0.5, 0.2), yaws, batch, {});
+  fast.evaluate(Vec3(-0.5, 0.5, 0.2), yaws, again, {});
+  EXPECT_EQ(batch, again);
+  for (std::size_t i = 0; i < yaws.size(); ++i) {
+    double g = 0.0;
+    fast.evaluate(Vec3(-0.5, 0.5, 0.2), std::span<const double>(&yaws[i], 1),
+                  std::span<double>(&g, 1), {});
+    EXPECT_DOUBLE_EQ(g, batch[i]);
+  }
+}
+
+TEST_F(PanoramaGainTest, CacheFollowsTheMapRevision) {
+  const Rig rig = rig3(0.0);
+  const PanoramaViewGain fast(map_, rig, bircher_, workspace());
+  const ReferenceViewGain reference(map_, rig, bircher_, workspace());
+  const std::vector<double> yaws = yawSet(4);
+  std::vector<double> before(4), after(4), ref(4);
+  fast.evaluate(Vec3(0.13, 0.27, 0.31), yaws, before, {});
+  buildScene();  // the map changes: much of the view becomes known free
+  fast.evaluate(Vec3(0.13, 0.27, 0.31), yaws, after, {});
+  reference.evaluate(Vec3(0.13, 0.27, 0.31), yaws, ref, {});
+  for (std::size_t i = 0; i < 4; ++i) {
+    EXPECT_LT(after[i], 0.8 * before[i]);
+    EXPECT_NEAR(after[i] / ref[i], 1.0, 0.05);
+  }
+}
+
+TEST_F(PanoramaGainTest, RangeOptionCapsTheView) {
+  const PanoramaViewGain fast(map_, rig3(0.0), bircher_, workspace());
+  const ReferenceViewGain reference(map_, rig3(0.0), bircher_, workspace());
+  ViewGainOptions near;
+  near.max_range = 2.0;
+  const double yaw[1] = {0.3};
+  double a = 0, b = 0, full = 0;
+  fast.evaluate(Vec3::Zero(), yaw, std::span<double>(&a, 1), near);
+  reference.evaluate(Vec3::Zero(), yaw, std::span<double>(&b, 1), near);
+  fast.evaluate(Vec3::Zero(), yaw, std::span<double>(&full, 1), {});
+  EXPECT_NEAR(a / b, 1.0, 0.02);
+  EXPECT_LT(a, 0.3 * full);
+}
+
+}  // namespace
+}  // namespace nbv
