@@ -25,7 +25,7 @@ target_compile_definitions(nbv_common INTERFACE
 
 nbv_component(metrics)
 nbv_component(scene DEPS embree ${BULLET_LIBRARIES} assimp::assimp)
-nbv_component(render DEPS nbv_scene opencv_core opencv_imgproc opencv_imgcodecs)
+nbv_component(render DEPS nbv_scene nbv_metrics opencv_core opencv_imgproc opencv_imgcodecs)
 nbv_component(map DEPS ${OCTOMAP_LIBRARIES} nbv_metrics)
 nbv_component(plugin DEPS Boost::filesystem ${CMAKE_DL_LIBS})
 nbv_component(design)

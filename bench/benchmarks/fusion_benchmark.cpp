@@ -6,7 +6,9 @@
 // same origin and max range (the camera's) into a fresh map per iteration:
 //   octomap_exact        octomap::OcTree::insertPointCloud (discretize = false)
 //   octomap_discretized  the same with discretize = true (endpoint de-duplication; not exact)
-//   ours_hornung         SemanticMap::insertScan, OctoMap's model (exact: same keys and log-odds)
+//   ours_hornung         SemanticMap::insertScan, OctoMap's model (exact: same keys and log-odds),
+//                        rays traversed in parallel into a mark grid (parallel_fusion = true)
+//   ours_hornung_serial  the same on the serial reference path (parallel_fusion = false)
 //   ours_gaussian_k5     the axial Gaussian model (eqs. 6-7) with K = 5 class fusion
 // At the end it prints the parity of ours_hornung with octomap_exact (free / occupied / unknown
 // per workspace voxel), points/s, ms per scan, bytes per voxel, memory, and the lines
@@ -139,8 +141,9 @@ InverseModel hornungOf(const octomap::OcTree& tree) {
   return m;
 }
 
-MapConfig mapConfig(int classes) {
+MapConfig mapConfig(int classes, bool parallel = true) {
   MapConfig c;
+  c.parallel_fusion = parallel;
   c.resolution = kResolution;
   for (int k = 0; k < classes; ++k) c.classes.names.push_back("class" + std::to_string(k));
   return c;
@@ -207,17 +210,17 @@ std::unique_ptr<SensorModel> gaussianSensor() {
   return sensor;
 }
 
-void BM_Ours(benchmark::State& state, bool gaussian) {
+void BM_Ours(benchmark::State& state, bool gaussian, bool parallel) {
   const Setup& s = setup();
   const octomap::OcTree reference(kResolution);
   const auto sensor = gaussian ? gaussianSensor() : nullptr;
   const InverseModel model = gaussian ? sensor->inverseModel() : hornungOf(reference);
   for (auto _ : state) {
     const auto t0 = Clock::now();
-    SemanticMap map(mapConfig(gaussian ? kClasses : 0));
+    SemanticMap map(mapConfig(gaussian ? kClasses : 0, parallel));
     insertOurs(map, model, sensor.get());
     benchmark::DoNotOptimize(map.observedCount());
-    record(gaussian ? "ours_gaussian_k5" : "ours_hornung", t0);
+    record(gaussian ? "ours_gaussian_k5" : parallel ? "ours_hornung" : "ours_hornung_serial", t0);
   }
   state.counters["points_per_s"] =
       benchmark::Counter(double(s.points), benchmark::Counter::kIsIterationInvariantRate);
@@ -271,7 +274,8 @@ void report() {
   const double scans = double(s.scans.size());
   std::printf("\nscene %s: %zu scans (M3, 512x288), %zu points, %.0f points/scan\n",
               s.scene_path.c_str(), s.scans.size(), s.points, double(s.points) / scans);
-  for (const char* n : {"octomap_exact", "octomap_discretized", "ours_hornung", "ours_gaussian_k5"})
+  for (const char* n : {"octomap_exact", "octomap_discretized", "ours_hornung_serial",
+                        "ours_hornung", "ours_gaussian_k5"})
     std::printf("%-20s %8.2f ms/scan %8.2f Mpoints/s\n", n, 1e3 * get(n) / scans,
                 double(s.points) / get(n) / 1e6);
 
@@ -329,10 +333,13 @@ int main(int argc, char** argv) {
   benchmark::RegisterBenchmark("octomap_discretized", nbv::BM_Octomap, true)
       ->Iterations(iters)
       ->Unit(benchmark::kMillisecond);
-  benchmark::RegisterBenchmark("ours_hornung", nbv::BM_Ours, false)
+  benchmark::RegisterBenchmark("ours_hornung_serial", nbv::BM_Ours, false, false)
       ->Iterations(iters)
       ->Unit(benchmark::kMillisecond);
-  benchmark::RegisterBenchmark("ours_gaussian_k5", nbv::BM_Ours, true)
+  benchmark::RegisterBenchmark("ours_hornung", nbv::BM_Ours, false, true)
+      ->Iterations(iters)
+      ->Unit(benchmark::kMillisecond);
+  benchmark::RegisterBenchmark("ours_gaussian_k5", nbv::BM_Ours, true, true)
       ->Iterations(iters)
       ->Unit(benchmark::kMillisecond);
   benchmark::Initialize(&n, args.data());

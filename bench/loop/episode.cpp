@@ -12,6 +12,8 @@
 #include "map/map_collision.h"
 #include "map/map_view.h"
 #include "map/semantic_map.h"
+#include "map/grid_view_gain.h"
+#include "map/panorama_view_gain.h"
 #include "map/view_gain.h"
 #include "metrics/json_file.h"
 #include "metrics/table.h"
@@ -60,7 +62,7 @@ struct Episode::State {
   std::unique_ptr<GuardedSensorModel> sensor;
   std::unique_ptr<GuardedSegmenter> segmenter;
   std::unique_ptr<GuardedGainFunction> gain;
-  std::unique_ptr<MapViewGain> view_gain;
+  std::unique_ptr<ViewGain> view_gain;
   std::unique_ptr<GuardedPlanner> planner;
   std::vector<PluginUse> plugins;
   Services services;
@@ -94,8 +96,15 @@ struct Episode::State {
     configure(segmenter, c.segmenter, "segmenter");
     gain = createGainFunction(registry, c.gain.type);
     configure(gain, c.gain, "gain");
-    view_gain = std::make_unique<MapViewGain>(map, config.rig, *gain, scene.workspace,
-                                              MapViewGainOptions{c.view_gain_ray_stride, 0.0});
+    if (c.view_gain_evaluator == "pixel_rays")
+      view_gain = std::make_unique<MapViewGain>(map, config.rig, *gain, scene.workspace,
+                                                MapViewGainOptions{c.view_gain_ray_stride, 0.0});
+    else if (c.view_gain_evaluator == "grid")
+      view_gain = std::make_unique<GridViewGain>(map, config.rig, *gain, scene.workspace);
+    else
+      view_gain = std::make_unique<PanoramaViewGain>(
+          map, config.rig, *gain, scene.workspace,
+          PanoramaViewGainOptions{c.view_gain_angular_step, 0.0});
     services.view_gain = view_gain.get();
     planner = createPlanner(registry, c.planner.type);
     configure(planner, c.planner, "planner");
@@ -126,7 +135,9 @@ nlohmann::json Episode::run(const EpisodeOptions& options) {
   const SceneDescription& scene = s.world.scene();
   const ClassSet& classes = scene.classes;
   const int K = classes.size();
-  const Bounds& ws = scene.workspace;
+  // Map figures are counted in the assessment box (the dock: floor and walls included), which
+  // contains the workspace the UAV flies in.
+  const Bounds& ws = scene.assessment;
 
   prepareOutputDir(options.out_dir, options.force);
   const fs::path out(options.out_dir);

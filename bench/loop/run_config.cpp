@@ -175,8 +175,18 @@ RunConfig loadRunConfig(const std::string& path, const std::vector<Override>& ov
     c.fusion_pixel_stride = r.positive<int>(f, "pixel_stride", "fusion.pixel_stride", 1);
   }
   if (const auto v = root["view_gain"]) {
-    r.checkKeys(v, "view_gain", {"ray_stride"});
+    r.checkKeys(v, "view_gain", {"evaluator", "ray_stride", "angular_step"});
+    c.view_gain_evaluator =
+        r.get<std::string>(v, "evaluator", "view_gain.evaluator", c.view_gain_evaluator);
+    if (c.view_gain_evaluator != "grid" && c.view_gain_evaluator != "panorama" &&
+        c.view_gain_evaluator != "pixel_rays")
+      throw ConfigError(r.where(v["evaluator"], "view_gain.evaluator") +
+                        ": key 'view_gain.evaluator': expected 'grid', 'panorama' or 'pixel_rays', got '" +
+                        c.view_gain_evaluator + "'");
     c.view_gain_ray_stride = r.positive<int>(v, "ray_stride", "view_gain.ray_stride", 8);
+    if (v["angular_step"])
+      c.view_gain_angular_step =
+          r.positive<double>(v, "angular_step", "view_gain.angular_step", 0.025);
   }
   if (const auto s = root["stop"]) {
     r.checkKeys(s, "stop", {"max_stuck_steps"});

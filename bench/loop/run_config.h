@@ -43,7 +43,11 @@ struct RunConfig {
   Rig rig;
   UavConfig uav;
   int fusion_pixel_stride = 1;  // use every n-th pixel in x and y when fusing
-  int view_gain_ray_stride = 8;  // gain evaluation casts every n-th pixel's ray
+  // 'grid' (all yaws in one pass, visibility by dynamic programming, values cached per map
+  // revision), 'panorama' (all yaws from one set of rays) or 'pixel_rays' (rays per yaw).
+  std::string view_gain_evaluator = "grid";
+  int view_gain_ray_stride = 8;         // pixel_rays: every n-th pixel's ray
+  double view_gain_angular_step = 0.0;  // panorama: radians between rays; 0 = from the resolution
   int max_stuck_steps = 30;      // consecutive "no path" answers before the run ends
   bool write_images = false;
   PluginConfig sensor, segmenter, gain, planner;

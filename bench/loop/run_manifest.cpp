@@ -102,7 +102,9 @@ nlohmann::json buildManifest(const RunConfig& config, const SceneDescription& sc
                 {"classes", scene.classes.names},
                 {"pivot", scene.classes.names.at(scene.classes.pivot)},
                 {"workspace_min", {scene.workspace.min.x(), scene.workspace.min.y(), scene.workspace.min.z()}},
-                {"workspace_max", {scene.workspace.max.x(), scene.workspace.max.y(), scene.workspace.max.z()}}};
+                {"workspace_max", {scene.workspace.max.x(), scene.workspace.max.y(), scene.workspace.max.z()}},
+                {"assessment_min", {scene.assessment.min.x(), scene.assessment.min.y(), scene.assessment.min.z()}},
+                {"assessment_max", {scene.assessment.max.x(), scene.assessment.max.y(), scene.assessment.max.z()}}};
   m["rig"] = rigJson(config.rig);
   nlohmann::json pj = nlohmann::json::object();
   for (const auto& p : plugins)
@@ -126,7 +128,7 @@ nlohmann::json buildSummary(const RunConfig& config, const SceneDescription& sce
   s["occupied_cells"] = last(metrics, "occupied_cells");
   s["free_cells"] = last(metrics, "free_cells");
   s["unknown_cells"] = last(metrics, "unknown_cells");
-  s["workspace_voxels"] = initial.occupied + initial.free + initial.unknown;
+  s["assessed_voxels"] = initial.occupied + initial.free + initial.unknown;
   s["entropy"] = "binary, nats";
   s["entropy_initial"] = initial.entropy_binary;
   s["entropy_final"] = h_final;

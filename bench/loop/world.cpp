@@ -7,7 +7,7 @@ World::World(const std::string& scene_path, double map_resolution)
   embree_ = std::make_unique<EmbreeScene>(scene_);
   renderer_ = std::make_unique<Renderer>(*embree_, scene_);
   bullet_ = std::make_unique<BulletWorld>(scene_);
-  surface_ = computeSurfaceVoxels(scene_, coder_, scene_.workspace);
+  surface_ = computeSurfaceVoxels(scene_, coder_, scene_.assessment);
 }
 
 }  // namespace nbv

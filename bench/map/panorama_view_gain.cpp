@@ -15,6 +15,10 @@ namespace nbv {
 namespace {
 
 constexpr int kAzimuthBins = 360;
+constexpr std::uint8_t kInWorkspace = 1;
+constexpr std::uint8_t kNearCentre = 2;
+// A ray passing within this fraction of a voxel edge of the voxel's centre makes the voxel count.
+constexpr double kNearFraction = 0.25;
 constexpr double kTwoPi = 2.0 * std::numbers::pi;
 
 int azimuthBin(double azimuth) {
@@ -92,7 +96,10 @@ struct PanoramaViewGain::CameraInfo {
 };
 
 struct PanoramaViewGain::Scratch {
-  KeyIndex seen;
+  KeyIndex seen;                       // packed key -> index into reached
+  std::vector<std::uint32_t> reached;  // indices into the voxel cache, every voxel reached
+  std::vector<Vec3> reached_centres;
+  std::vector<std::uint8_t> state;    // kInWorkspace | kNearCentre
   std::vector<std::uint32_t> voxels;  // indices into the voxel cache, counted ones only
   std::vector<Vec3> centres;
   std::vector<float> p, probs, values;
@@ -107,9 +114,8 @@ VoxelCache& voxelCache() {
 }
 }  // namespace
 
-PanoramaViewGain::PanoramaViewGain(const SemanticMap& map, const Rig& rig,
-                                   const GainFunction& gain, const Bounds& workspace,
-                                   const PanoramaViewGainOptions& options)
+PanoramaViewGain::PanoramaViewGain(const SemanticMap& map, const Rig& rig, const GainFunction& gain,
+                                   const Bounds& workspace, const PanoramaViewGainOptions& options)
     : map_(map), gain_(gain), workspace_(workspace), options_(options) {
   // Ids, not addresses, key the cache: a later evaluator at a reused address must start afresh.
   static std::atomic<std::uint64_t> next_id{1};
@@ -196,6 +202,9 @@ void PanoramaViewGain::cast(const Vec3& position, std::span<const double> yaws,
     cache.values.clear();
   }
   scratch.seen.clear();
+  scratch.reached.clear();
+  scratch.reached_centres.clear();
+  scratch.state.clear();
   scratch.voxels.clear();
   scratch.centres.clear();
 
@@ -216,6 +225,7 @@ void PanoramaViewGain::cast(const Vec3& position, std::span<const double> yaws,
   const Vec3 grow = Vec3::Constant(0.5 * coder.resolution());
   const Vec3 lo = workspace_.min - grow;
   const Vec3 hi = workspace_.max + grow;
+  const double near2 = std::pow(kNearFraction * coder.resolution(), 2);
   for (std::size_t r = 0; r < rows_.size(); ++r) {
     const Row& row = rows_[r];
     // Columns of neighbouring rows are staggered so rays do not line up along meridians.
@@ -229,12 +239,12 @@ void PanoramaViewGain::cast(const Vec3& position, std::span<const double> yaws,
       walk::ray(coder, position, d, std::min(length, t1), [&](const VoxelKey& key) {
         const std::uint64_t packed = key.packed();
         std::uint32_t* seen = scratch.seen.find(packed);
-        std::uint32_t at;
+        std::uint32_t local;
         if (seen) {
-          at = *seen;
+          local = *seen;
         } else {
-          std::uint32_t* cached = cache.index.find(packed);
-          if (cached) {
+          std::uint32_t at;
+          if (std::uint32_t* cached = cache.index.find(packed)) {
             at = *cached;
           } else {
             at = std::uint32_t(cache.keys.size());
@@ -243,17 +253,31 @@ void PanoramaViewGain::cast(const Vec3& position, std::span<const double> yaws,
             cache.states.push_back(map_.state(key));
             cache.values.push_back(std::numeric_limits<float>::quiet_NaN());
           }
-          scratch.seen.insert(packed, at);
+          local = std::uint32_t(scratch.reached.size());
+          scratch.seen.insert(packed, local);
           const Vec3 centre = coder.centre(key);
-          if (workspace_.contains(centre)) {
-            scratch.voxels.push_back(at);
-            scratch.centres.push_back(centre);
-          }
+          scratch.reached.push_back(at);
+          scratch.reached_centres.push_back(centre);
+          scratch.state.push_back(workspace_.contains(centre) ? kInWorkspace : 0);
         }
-        return cache.states[at].occupancy != Occupancy::kOccupied;
+        // A voxel counts once some ray passes close to its centre: rays that only graze a corner
+        // at an occlusion edge would otherwise count voxels whose centre is hidden, which the
+        // reference (a line to the centre) does not.
+        std::uint8_t& flags = scratch.state[local];
+        if ((flags & (kInWorkspace | kNearCentre)) == kInWorkspace) {
+          const Vec3 w = scratch.reached_centres[local] - position;
+          const double along = w.dot(d);
+          if ((w - along * d).squaredNorm() <= near2) flags |= kNearCentre;
+        }
+        return cache.states[scratch.reached[local]].occupancy != Occupancy::kOccupied;
       });
     }
   }
+  for (std::size_t i = 0; i < scratch.reached.size(); ++i)
+    if (scratch.state[i] == (kInWorkspace | kNearCentre)) {
+      scratch.voxels.push_back(scratch.reached[i]);
+      scratch.centres.push_back(scratch.reached_centres[i]);
+    }
 }
 
 void PanoramaViewGain::valueVoxels(Scratch& scratch) const {
@@ -334,9 +358,8 @@ void PanoramaViewGain::visibleVoxels(const Vec3& position, double yaw,
         out.push_back(cache.keys[scratch.voxels[i]]);
         break;
       }
-  std::sort(out.begin(), out.end(), [](const VoxelKey& a, const VoxelKey& b) {
-    return a.packed() < b.packed();
-  });
+  std::sort(out.begin(), out.end(),
+            [](const VoxelKey& a, const VoxelKey& b) { return a.packed() < b.packed(); });
 }
 
 }  // namespace nbv

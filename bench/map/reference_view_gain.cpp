@@ -21,8 +21,8 @@ double sumGain(const SemanticMap& map, const GainFunction& gain, std::span<const
     p[i] = s.p_occupied;
     observed[i] = s.observed ? 1 : 0;
     if (semantics)
-      map.classProbabilities(keys[i],
-                             std::span<float>(probs.data() + i * std::size_t(k_n), std::size_t(k_n)));
+      map.classProbabilities(
+          keys[i], std::span<float>(probs.data() + i * std::size_t(k_n), std::size_t(k_n)));
   }
   const double res = map.coder().resolution();
   VoxelBatch batch;

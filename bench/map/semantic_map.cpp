@@ -424,6 +424,18 @@ MapCounts SemanticMap::counts(const Bounds& bounds) const {
   return counts;
 }
 
+SurfaceMatch SemanticMap::compareSurface(std::span<const VoxelKey> surface, int class_index) const {
+  SurfaceMatch m;
+  m.surface = surface.size();
+  for (const VoxelKey& key : surface) {
+    const VoxelState s = state(key);
+    if (s.occupancy != Occupancy::kOccupied) continue;
+    ++m.occupied;
+    if (s.label != kNoLabel && int(s.label) == class_index) ++m.labelled;
+  }
+  return m;
+}
+
 void SemanticMap::forEachObserved(
     const std::function<void(const VoxelKey&, const VoxelState&)>& fn) const {
   const int num_classes = numClasses();

@@ -51,6 +51,13 @@ struct MapCounts {
   double entropy_paper = 0.0;   // sum of -p ln p (eq. 14 as printed); unknown count 0.5 ln 2
 };
 
+// How much of one class's ground-truth surface the map has found.
+struct SurfaceMatch {
+  std::size_t surface = 0;   // ground-truth surface voxels given
+  std::size_t occupied = 0;  // of them, mapped occupied
+  std::size_t labelled = 0;  // of them, mapped occupied with this class as the most likely one
+};
+
 class SemanticMap {
  public:
   explicit SemanticMap(const MapConfig& config);
@@ -80,6 +87,9 @@ class SemanticMap {
 
   // Counts and entropies over every voxel whose centre lies inside the bounds.
   MapCounts counts(const Bounds& bounds) const;
+
+  // Compares the map with the ground-truth surface voxels of class `class_index`.
+  SurfaceMatch compareSurface(std::span<const VoxelKey> surface, int class_index) const;
 
   // Visits every observed voxel (unordered).
   void forEachObserved(const std::function<void(const VoxelKey&, const VoxelState&)>& fn) const;

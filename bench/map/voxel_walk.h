@@ -80,7 +80,12 @@ struct Frustum {
   Frustum(const Transform& world_T_camera, const CameraIntrinsics& k, double range)
       : camera_R_world(world_T_camera.linear().transpose()),
         origin(world_T_camera.translation()),
-        fx(k.fx), fy(k.fy), cx(k.cx), cy(k.cy), width(k.width), height(k.height),
+        fx(k.fx),
+        fy(k.fy),
+        cx(k.cx),
+        cy(k.cy),
+        width(k.width),
+        height(k.height),
         range2(range * range) {}
 
   bool contains(const Vec3& p) const {

@@ -32,10 +32,17 @@ Camera zedMini(const std::string& name, const Vec3& position, double yaw_deg, do
           cameraLookingForward(position, yaw_deg * kDeg, pitch_deg * kDeg)};
 }
 
+// `where` is the file name; callers that pass "file:line" get that line replaced by the line of
+// the offending node, and a "--set key" origin gets no line at all.
 [[noreturn]] void fail(const std::string& where, const YAML::Node& at, const std::string& what) {
   const YAML::Mark m = at.Mark();
   std::string message = where;
-  if (m.line >= 0) message.append(":").append(std::to_string(m.line + 1));
+  const std::size_t colon = message.find_last_of(':');
+  if (colon != std::string::npos && colon + 1 < message.size() &&
+      message.find_first_not_of("0123456789", colon + 1) == std::string::npos)
+    message.erase(colon);
+  if (m.line >= 0 && message.rfind("--set ", 0) != 0)
+    message.append(":").append(std::to_string(m.line + 1));
   message.append(": ").append(what);
   throw std::invalid_argument(message);
 }

@@ -1,6 +1,6 @@
 // assimp 5.2 facts this file relies on (checked by scene_loader_test with tiny .dae files):
 // - The COLLADA importer multiplies <unit meter="..."> into the root node transform and reports
-//   no "UnitScaleFactor" metadata (only FBX does), and it has no switch to skip that scaling.
+//   no "UnitScaleFactor" metadata (the FBX importer does), and 5.2 has no switch to skip it.
 //   So for .dae the coordinates come out in metres and we record the declared unit as applied.
 // - It also rotates Z_UP/X_UP files to Y-up in the root node unless
 //   AI_CONFIG_IMPORT_COLLADA_IGNORE_UP_DIRECTION is set. We set it and read <up_axis> from the

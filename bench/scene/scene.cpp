@@ -7,6 +7,9 @@
 //                                    # when listed, else none; `sky: null` for none
 //   class_colours: {Floor: [0.45, 0.42, 0.38]}  # optional, linear RGB 0..1; defaults per name
 //   workspace: {min: [x, y, z], max: [x, y, z]}  # metres, world frame, z up; min < max
+//   assessment: {min: [x, y, z], max: [x, y, z]} # optional; where ground-truth surface voxels
+//                                    # are counted for coverage (voxel centre inside); default:
+//                                    # the workspace
 //   start: {position: [x, y, z], yaw_deg: 0}     # must lie inside the workspace
 //   class_rules:                     # optional; regex (ECMAScript, case-insensitive, searched
 //     - {match: "hull|ship", class: Vessel}      # anywhere in the name) -> class; first match wins
@@ -358,8 +361,8 @@ SceneDescription loadScene(const std::string& yaml_path) {
   if (!root.IsMap())
     r.fail(root, "a scene file must be a YAML map; expected keys name, workspace, start, objects");
   const auto top = r.map(root, "the scene",
-                         {"name", "classes", "pivot", "sky", "class_colours", "workspace", "start",
-                          "class_rules", "objects"},
+                         {"name", "classes", "pivot", "sky", "class_colours", "workspace",
+                          "assessment", "start", "class_rules", "objects"},
                          {"workspace", "start", "objects"});
 
   SceneDescription scene;
@@ -368,14 +371,17 @@ SceneDescription loadScene(const std::string& yaml_path) {
   if (auto it = top.find("name"); it != top.end()) scene.name = r.string(it->second.second, "name");
   readClasses(r, top, scene);
 
-  {
-    const YAML::Node& n = top.at("workspace").second;
-    const auto w = r.map(n, "workspace", {"min", "max"}, {"min", "max"});
-    scene.workspace.min = r.vec3(w.at("min").second, "min");
-    scene.workspace.max = r.vec3(w.at("max").second, "max");
-    if (!(scene.workspace.min.array() < scene.workspace.max.array()).all())
-      r.fail(n, "workspace min must be below max on every axis");
-  }
+  const auto readBounds = [&](const YAML::Node& n, const std::string& what) {
+    const auto w = r.map(n, what, {"min", "max"}, {"min", "max"});
+    Bounds b{r.vec3(w.at("min").second, "min"), r.vec3(w.at("max").second, "max")};
+    if (!(b.min.array() < b.max.array()).all())
+      r.fail(n, what + " min must be below max on every axis");
+    return b;
+  };
+  scene.workspace = readBounds(top.at("workspace").second, "workspace");
+  scene.assessment = scene.workspace;
+  if (auto it = top.find("assessment"); it != top.end())
+    scene.assessment = readBounds(it->second.second, "assessment");
   {
     const YAML::Node& n = top.at("start").second;
     const auto s = r.map(n, "start", {"position", "yaw_deg"}, {"position"});

@@ -29,7 +29,10 @@ struct SceneDescription {
   ClassSet classes;
   std::vector<Eigen::Vector3f> class_colours;  // one per class, for label palettes and flat RGB
   std::vector<TriangleMesh> meshes;
-  Bounds workspace;  // where the UAV may fly and where the map is assessed
+  Bounds workspace;   // where the UAV may fly and where the map is assessed
+  Bounds assessment;  // where ground-truth surface (coverage) is counted; default: the workspace.
+                      // Larger than the workspace when surfaces such as the floor and the walls
+                      // lie outside the flying volume.
   Pose start;
   std::string hash;  // hex digest of the YAML and every mesh file it names
 

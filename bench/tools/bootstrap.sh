@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # nbv-bench set-up and entry points. Installs the Debian packages that are missing (idempotent;
 # nothing is installed when all are present), builds Release into build/, then:
-#   bench/tools/bootstrap.sh run    the default experiment; prints the report folder
+#   bench/tools/bootstrap.sh run    the default shipyard experiment (NBV_STEPS=100 iterations);
+#                                   its report goes to runs/shipyard-default/
 #   bench/tools/bootstrap.sh test   the whole test suite (CTest)
 #   bench/tools/bootstrap.sh build  set-up and build only
 set -euo pipefail
@@ -49,8 +50,10 @@ case "$cmd" in
     install_missing
     build_release
     shift || true
-    out="$root/runs/default"
-    "$build/bin/nbv-bench" run "$root/scenes/ci_dock/run.yaml" --out "$out" --force "$@"
+    # The paper's shipyard experiment, shortened to NBV_STEPS iterations (the paper runs 2000).
+    out="$root/runs/shipyard-default"
+    "$build/bin/nbv-bench" run "$root/scenes/shipyard/run.yaml" --steps "${NBV_STEPS:-100}" \
+      --out "$out" --force "$@"
     ;;
   test)
     install_missing

@@ -26,6 +26,10 @@ BLOCK_HEIGHT = 0.6
 START = (2.5, 0.0, 2.5)
 WORKSPACE_MIN = (1.0, -4.9, 1.1)
 WORKSPACE_MAX = (28.9, 4.9, 5.1)
+# Coverage is counted over the dock's inside: the floor's top layer of voxels and the walls'
+# inner faces, which the workspace's margins leave out.
+ASSESSMENT_MIN = (0.0, -6.0, 0.0)
+ASSESSMENT_MAX = (30.0, 6.0, 6.1)
 
 
 class Mesh:
@@ -270,6 +274,7 @@ classes: [Unknown, Sky, Floor, Vessel, Harbor wall]
 pivot: Unknown
 sky: Sky
 workspace: {{min: [{wmin}], max: [{wmax}]}}
+assessment: {{min: [{amin}], max: [{amax}]}}
 start: {{position: [{start}], yaw_deg: 0}}
 class_rules:
   - {{match: "hull|vessel|ship|deckhouse", class: Vessel}}
@@ -311,6 +316,8 @@ def main():
         mesh.write_obj(os.path.join(args.out, "meshes", name + ".obj"), h)
     text = SCENE_YAML.format(seed=args.seed, wmin=", ".join(fmt(v) for v in WORKSPACE_MIN),
                              wmax=", ".join(fmt(v) for v in WORKSPACE_MAX),
+                             amin=", ".join(fmt(v) for v in ASSESSMENT_MIN),
+                             amax=", ".join(fmt(v) for v in ASSESSMENT_MAX),
                              start=", ".join(fmt(v) for v in START))
     with open(os.path.join(args.out, "scene.yaml"), "w", newline="\n") as f:
         f.write(text)

@@ -4,6 +4,7 @@ classes: [Unknown, Sky, Floor, Vessel, Harbor wall]
 pivot: Unknown
 sky: Sky
 workspace: {min: [1.0000, -4.9000, 1.1000], max: [28.9000, 4.9000, 5.1000]}
+assessment: {min: [0.0000, -6.0000, 0.0000], max: [30.0000, 6.0000, 6.1000]}
 start: {position: [2.5000, 0.0000, 2.5000], yaw_deg: 0}
 class_rules:
   - {match: "hull|vessel|ship|deckhouse", class: Vessel}

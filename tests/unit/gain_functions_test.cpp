@@ -93,8 +93,8 @@ class SemanticGainTest : public ::testing::Test {
   // Voxel 0 unknown (uniform), voxel 1 free and sure of Floor, voxel 2 occupied, Vessel at 0.5.
   Batch batch() const {
     Batch b;
-    b.probs = {0.2f, 0.2f, 0.2f, 0.2f, 0.2f,  //
-               0.0f, 0.0f, 1.0f, 0.0f, 0.0f,  //
+    b.probs = {0.2f,   0.2f,   0.2f,   0.2f, 0.2f,  //
+               0.0f,   0.0f,   1.0f,   0.0f, 0.0f,  //
                0.125f, 0.125f, 0.125f, 0.5f, 0.125f};
     return b;
   }

@@ -459,6 +459,27 @@ TEST(MapUpdate, PlyHasHeaderAndOneRowPerOccupiedVoxel) {
   std::filesystem::remove(path);
 }
 
+TEST(MapUpdate, SurfaceComparisonAndPerVoxelQueries) {
+  MapConfig config;
+  config.classes = paperClasses();
+  SemanticMap map(config);
+  OneRay ray;
+  const std::vector<float> p{0.1f, 0.1f, 0.6f, 0.1f, 0.1f};
+  map.insertScan(ray.scan(&p), hornung());
+  // key(5) is the endpoint (occupied, Vessel), key(2) free, key(9) never seen.
+  const std::vector<VoxelKey> surface{key(5), key(2), key(9)};
+  const SurfaceMatch vessel = map.compareSurface(surface, 2);
+  EXPECT_EQ(vessel.surface, 3u);
+  EXPECT_EQ(vessel.occupied, 1u);
+  EXPECT_EQ(vessel.labelled, 1u);
+  EXPECT_EQ(map.compareSurface(surface, 3).labelled, 0u);
+  EXPECT_NEAR(map.occupancyProbability(key(5)), 0.7, 1e-6);
+  EXPECT_NEAR(map.occupancyProbability(key(2)), 0.4, 1e-6);
+  EXPECT_EQ(map.occupancyProbability(key(9)), 0.5);
+  EXPECT_NEAR(map.classEntropy(key(5)), -(0.6 * std::log(0.6) + 0.4 * std::log(0.1)), 1e-5);
+  EXPECT_NEAR(map.classEntropy(key(9)), std::log(5.0), 1e-6);
+}
+
 TEST(MapUpdate, NbvmapRoundTripRestoresEveryVoxel) {
   MapConfig config;
   config.classes = paperClasses(2);

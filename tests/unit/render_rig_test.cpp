@@ -176,6 +176,18 @@ TEST(RenderRig, FromYamlErrors) {
             0u);
   EXPECT_EQ(yamlError("{preset: M1, cameras: []}").rfind("run.yaml:1: give a rig", 0), 0u);
   EXPECT_EQ(yamlError("rig: 3").rfind("run.yaml:1: unknown key 'rig' in rig", 0), 0u);
+  // A caller's "file:line" gives way to the offending node's own line; "--set" has no lines.
+  const auto error = [](const std::string& text, const std::string& where) {
+    try {
+      rigFromYaml(YAML::Load(text), where);
+    } catch (const std::invalid_argument& e) {
+      return std::string(e.what());
+    }
+    return std::string();
+  };
+  EXPECT_EQ(error("\ncameras:\n  - {name: a}\n", "run.yaml:7").rfind("run.yaml:3: camera 'a'", 0),
+            0u);
+  EXPECT_EQ(error("M9", "--set rig").rfind("--set rig: unknown rig preset 'M9'", 0), 0u);
 }
 
 }  // namespace

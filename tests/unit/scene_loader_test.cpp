@@ -117,6 +117,8 @@ TEST_F(SceneLoaderTest, MinimalObjDefaults) {
   EXPECT_NEAR(s.class_colours[2].x(), 0.45f, 1e-6f);
   EXPECT_DOUBLE_EQ(s.start.yaw, M_PI / 2);
   EXPECT_EQ(s.workspace.min, Vec3(-10, -10, -10));
+  EXPECT_EQ(s.assessment.min, s.workspace.min);  // defaults to the workspace
+  EXPECT_EQ(s.assessment.max, s.workspace.max);
   ASSERT_EQ(s.meshes.size(), 1u);
   EXPECT_EQ(s.meshes[0].name, "t");
   EXPECT_EQ(s.meshes[0].class_id, 0);  // no rule matched: the pivot class
@@ -286,6 +288,10 @@ TEST_F(SceneLoaderTest, ErrorsNameFileAndLine) {
                 .rfind((dir_ / "s4.yaml").string() + ":1: the scene has no 'workspace'", 0),
             0u);
   EXPECT_EQ(errorOf(scene("  - {name: t, mesh: tri.obj}\n",
+                          "assessment: {min: [0, 0, 0], max: [1, -1, 1]}\n"))
+                .rfind(p + ":4: assessment min must be below max", 0),
+            0u);
+  EXPECT_EQ(errorOf(scene("  - {name: t, mesh: tri.obj}\n",
                           "class_rules:\n  - {match: \"(\", class: Vessel}\n"))
                 .rfind(p + ":5: invalid regular expression", 0),
             0u);
@@ -331,6 +337,8 @@ TEST(SceneCiDock, LoadsWithExpectedClassesAndBounds) {
   EXPECT_EQ(s.classes.sky, 1);
   EXPECT_EQ(s.workspace.min, Vec3(1.0, -4.9, 1.1));
   EXPECT_EQ(s.workspace.max, Vec3(28.9, 4.9, 5.1));
+  EXPECT_EQ(s.assessment.min, Vec3(0.0, -6.0, 0.0));
+  EXPECT_EQ(s.assessment.max, Vec3(30.0, 6.0, 6.1));
   EXPECT_EQ(s.start.position, Vec3(2.5, 0.0, 2.5));
   EXPECT_EQ(s.start.yaw, 0.0);
   EXPECT_GT(s.triangleCount(), 1000u);

@@ -154,6 +154,10 @@ TEST(SceneVoxels, CiDockHasSurfaceForEverySolidClass) {
   // The floor (z = 0.1) and the walls lie outside the workspace, whose margins are 1 m.
   EXPECT_TRUE(v.per_class[2].empty());
   EXPECT_TRUE(v.per_class[4].empty());
+  // The scene's assessment bounds take in the floor's top layer and the walls' inner faces.
+  const auto inside = computeSurfaceVoxels(scene, KeyCoder(0.4), scene.assessment);
+  for (int c : {0, 2, 3, 4}) EXPECT_FALSE(inside.per_class[c].empty()) << c;
+  for (const auto& k : inside.per_class[2]) EXPECT_EQ(k.k[2], kO);  // z in [0, 0.4)
   const auto all = computeSurfaceVoxels(scene, KeyCoder(0.4), {Vec3(-1, -7, -1), Vec3(31, 7, 7)});
   EXPECT_FALSE(all.per_class[2].empty());
   EXPECT_FALSE(all.per_class[4].empty());

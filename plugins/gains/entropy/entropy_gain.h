@@ -48,9 +48,8 @@ class EntropyGain : public GainFunction {
     // Every unobserved voxel sits at the prior 0.5 exactly, so its value is a constant.
     const float unknown = float(scale * occupancyEntropy(0.5, kind_));
     for (std::size_t i = 0; i < voxels.size && i < gains.size(); ++i)
-      gains[i] = voxels.observed[i]
-                     ? float(scale * occupancyEntropy(voxels.p_occupied[i], kind_))
-                     : unknown;
+      gains[i] = voxels.observed[i] ? float(scale * occupancyEntropy(voxels.p_occupied[i], kind_))
+                                    : unknown;
   }
 
   OccupancyEntropy kind() const { return kind_; }

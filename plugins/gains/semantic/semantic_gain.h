@@ -32,8 +32,8 @@ class SemanticGain : public GainFunction {
                          "class weights before 'weights' overrides: 'uniform' (eq. 25) or "
                          "'vessel_bias' (eq. 26: Vessel 0.6, every other class 0.1)");
     auto fail = [&](const std::string& key, const std::string& what) {
-      throw ParamError(params.where(key) + ": " + params.context() + ": key '" + key + "': " +
-                       what);
+      throw ParamError(params.where(key) + ": " + params.context() + ": key '" + key +
+                       "': " + what);
     };
     if (preset_ != "uniform" && preset_ != "vessel_bias")
       fail("preset", "expected 'uniform' or 'vessel_bias', got '" + preset_ + "'");
@@ -49,8 +49,7 @@ class SemanticGain : public GainFunction {
     double sum = 0.0;
     for (int k = 0; k < classes.size(); ++k) {
       const std::string& name = classes.names[std::size_t(k)];
-      const double preset_weight =
-          preset_ == "uniform" ? 1.0 : (name == "Vessel" ? 0.6 : 0.1);
+      const double preset_weight = preset_ == "uniform" ? 1.0 : (name == "Vessel" ? 0.6 : 0.1);
       const std::string key = "weights." + name;
       raw_[std::size_t(k)] = params.get<double>(
           key, preset_weight, "class weight w_k of eq. 18 (the weights are normalised to sum 1)");

@@ -19,6 +19,10 @@
 
 namespace nbv::rrt {
 
+// How a node's heading is chosen: drawn uniformly (Bircher et al.) or, as in the paper, the best
+// of yaw_count evenly spaced headings at the sampled position (one view-gain call for all).
+enum class Orientation { kUniform, kGreedyQuantized };
+
 struct Settings {
   int initial_iterations = 15;   // nodes the tree needs before its best branch may be taken
   int cutoff_iterations = 200;   // nodes after which a tree without gain ends the exploration
@@ -30,6 +34,8 @@ struct Settings {
   double zero_gain = 0.0;      // a best value at or below it is "nothing to gain"
   double uav_radius = 0.6;     // metres, bounding sphere for the map collision check
   double bubble_radius = 1.5;  // metres, see Explorer::plan
+  Orientation orientation = Orientation::kUniform;
+  int yaw_count = 8;  // greedy_quantized: headings -pi + 2 pi i / yaw_count
 };
 
 class Explorer {
@@ -38,6 +44,10 @@ class Explorer {
   // without a map (e.g. to list its parameters).
   Explorer(const Settings& settings, const Services& services)
       : settings_(settings), services_(services), rng_(services.seed) {
+    if (settings.orientation == Orientation::kGreedyQuantized && settings.yaw_count < 1)
+      throw std::invalid_argument("rrt_nbv: yaw_count must be at least 1");
+    for (int i = 0; i < settings.yaw_count; ++i)
+      yaw_set_.push_back(-std::numbers::pi + 2.0 * std::numbers::pi * i / settings.yaw_count);
     if (!((services.workspace.max - services.workspace.min).array() >= 0.0).all())
       throw std::invalid_argument("rrt_nbv: the workspace has min > max on some axis");
     sampling_box_ = shrink(services.workspace, settings.uav_radius);
@@ -131,10 +141,21 @@ class Explorer {
     if (!sampling_box_.contains(to)) return false;
     if (!services_.collision->segmentFree(from, to, collision_)) return false;
     double gain = 0.0;
-    const double yaws[1] = {yaw};
     ViewGainOptions options;
     options.max_range = settings_.gain_range;
-    services_.view_gain->evaluate(to, yaws, std::span<double>(&gain, 1), options);
+    if (settings_.orientation == Orientation::kGreedyQuantized) {
+      // The paper: the heading with the highest gain among the quantized set (first on ties).
+      yaw_gains_.assign(yaw_set_.size(), 0.0);
+      services_.view_gain->evaluate(to, yaw_set_, yaw_gains_, options);
+      std::size_t best = 0;
+      for (std::size_t i = 1; i < yaw_gains_.size(); ++i)
+        if (yaw_gains_[i] > yaw_gains_[best]) best = i;
+      yaw = yaw_set_[best];
+      gain = yaw_gains_[best];
+    } else {
+      const double yaws[1] = {yaw};
+      services_.view_gain->evaluate(to, yaws, std::span<double>(&gain, 1), options);
+    }
     tree_.add(parent, Pose{to, yaw}, gain, settings_.lambda, settings_.discount);
     return true;
   }
@@ -145,6 +166,8 @@ class Explorer {
   Bounds sampling_box_;
   Tree tree_;
   std::vector<Pose> memory_;
+  std::vector<double> yaw_set_;
+  std::vector<double> yaw_gains_;
   CollisionOptions collision_;
   bool bubble_ = false;
   int attempts_ = 0;

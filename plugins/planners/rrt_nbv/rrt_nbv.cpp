@@ -3,9 +3,10 @@
 // the current pose: positions drawn uniformly in the workspace (shrunk by the UAV radius), joined
 // to the nearest node by an edge of at most extension_range that must be free on the map (unknown
 // space blocks, except in a bubble around the UAV when its own surroundings are not known free),
-// yaw drawn uniformly. A node's view is valued by the host's view-gain service with the configured
-// gain function, and the node by eq. 11, Gain(n_k) = Gain(n_{k-1}) + G * exp(-lambda * cost). The
-// tree grows until it has initial_iterations nodes and some value above zero_gain; the UAV flies
+// yaw drawn uniformly (Bircher) or the best of a quantized set (the paper). A node's view is
+// valued by the host's view-gain service with the configured gain function, and the node by
+// eq. 11, Gain(n_k) = Gain(n_{k-1}) + G * exp(-lambda * cost). The tree grows until it has
+// initial_iterations nodes and some value above zero_gain; the UAV flies
 // to the first node of the best branch and the rest of the branch is re-inserted into the next
 // tree. A tree of cutoff_iterations nodes without gain ends the exploration.
 //
@@ -21,7 +22,9 @@
 //   zero_gain          0.0    best values at or below this count as nothing to gain
 //   uav_radius         0.6    metres, bounding sphere for the map collision check
 //   bubble_radius      1.5    metres, unknown-is-free ball around the UAV when it needs one
-//   orientation        uniform  yaw sampling; 'uniform' (Bircher) is the only mode so far
+//   orientation        uniform  'uniform': yaw drawn uniformly (Bircher); 'greedy_quantized': the
+//                             paper's choice, the best of yaw_count headings at each position
+//   yaw_count          8      greedy_quantized: evenly spaced headings, one view-gain call
 #include <nbv/planner.h>
 
 #include <memory>
@@ -65,8 +68,11 @@ class RrtNbvPlanner : public Planner {
     s.bubble_radius = params.get<double>("bubble_radius", s.bubble_radius,
                                          "metres, unknown counts free this close to the UAV when "
                                          "its surroundings are not known free");
-    const std::string orientation =
-        params.get("orientation", "uniform", "yaw choice: 'uniform' (Bircher)");
+    const std::string orientation = params.get(
+        "orientation", "uniform",
+        "yaw choice: 'uniform' (Bircher) or 'greedy_quantized' (the paper: best of yaw_count)");
+    s.yaw_count = params.get<int>("yaw_count", s.yaw_count,
+                                  "greedy_quantized: number of evenly spaced headings tried");
 
     if (s.initial_iterations < 1) badParam(params, "initial_iterations", "expected at least 1");
     if (s.cutoff_iterations < s.initial_iterations)
@@ -86,9 +92,14 @@ class RrtNbvPlanner : public Planner {
       s.discount = rrt::DiscountCost::kEdgeLength;
     else
       badParam(params, "discount_cost", "expected 'path' or 'edge', got '" + discount + "'");
-    if (orientation != "uniform")
+    if (orientation == "uniform")
+      s.orientation = rrt::Orientation::kUniform;
+    else if (orientation == "greedy_quantized")
+      s.orientation = rrt::Orientation::kGreedyQuantized;
+    else
       badParam(params, "orientation",
-               "expected 'uniform' (the only mode), got '" + orientation + "'");
+               "expected 'uniform' or 'greedy_quantized', got '" + orientation + "'");
+    if (s.yaw_count < 1) badParam(params, "yaw_count", "expected at least 1");
 
     explorer_ = std::make_unique<rrt::Explorer>(s, services);
   }
