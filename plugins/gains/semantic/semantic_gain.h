@@ -69,6 +69,7 @@ class SemanticGain : public GainFunction {
 
   void evaluate(const VoxelBatch& voxels, std::span<float> gains) const override {
     const double scale = volume_factor_ ? voxels.voxel_volume : 1.0;
+    if (voxels.size == 0) return;
     const int k_n = voxels.num_classes;
     if (std::size_t(k_n) != weights_.size() || (voxels.size > 0 && !voxels.class_probs))
       throw std::invalid_argument("semantic gain: batch has " + std::to_string(k_n) +
