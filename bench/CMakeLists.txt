@@ -44,7 +44,10 @@ execute_process(COMMAND git rev-parse --short=12 HEAD
 if(NOT NBV_GIT_SHA)
   set(NBV_GIT_SHA "unknown")
 endif()
-target_compile_definitions(nbv_common INTERFACE NBV_GIT_SHA="${NBV_GIT_SHA}")
+# Only the files that report the SHA include the generated header, so a new commit recompiles two
+# files, not the project (configure_file rewrites it only when the SHA changes).
+configure_file(${CMAKE_CURRENT_SOURCE_DIR}/git_sha.h.in ${CMAKE_BINARY_DIR}/generated/nbv_git_sha.h)
+target_include_directories(nbv_common INTERFACE ${CMAKE_BINARY_DIR}/generated)
 
 file(GLOB NBV_APP_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/app/*.cpp)
 add_executable(nbv-bench ${NBV_APP_SOURCES})

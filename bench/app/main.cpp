@@ -7,6 +7,7 @@
 #include <nbv/params.h>
 
 #include "app/commands.h"
+#include "nbv_git_sha.h"
 #include "loop/run_config.h"
 #include "plugin/plugin_registry.h"
 #include "scene/scene.h"

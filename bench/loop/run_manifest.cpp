@@ -2,6 +2,8 @@
 
 #include <unistd.h>
 
+#include "nbv_git_sha.h"
+
 #include <chrono>
 #include <ctime>
 
