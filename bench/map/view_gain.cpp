@@ -1,5 +1,7 @@
 #include "map/view_gain.h"
 
+#include "map/voxel_walk.h"
+
 #include <algorithm>
 #include <cmath>
 #include <limits>
@@ -9,64 +11,14 @@
 namespace nbv {
 namespace {
 
-constexpr double kInf = std::numeric_limits<double>::infinity();
-
-// Amanatides-Woo walk over every voxel the segment o + t d, t in [0, length], passes through with
-// a positive length, origin voxel first, end voxel included. visit(key) returns false to stop.
-// Written here rather than using forEachRayKey because the gain needs the end voxel, an early
-// stop, and double precision; the map's traversal keeps OctoMap's float quirks for fusion.
+// The gain's walk (end voxel included, early stop, double precision) is shared with the other
+// evaluators; the map's own traversal keeps OctoMap's float quirks for fusion.
 template <typename Visit>
 void walkRay(const KeyCoder& coder, const Vec3& o, const Vec3& d, double length, Visit&& visit) {
-  VoxelKey key;
-  if (!coder.key(o, key)) return;
-  const double res = coder.resolution();
-  int step[3];
-  double t_max[3], t_delta[3];
-  for (int i = 0; i < 3; ++i) {
-    const double lower = double(int(key.k[i]) - KeyCoder::kMaxValue) * res;
-    if (d[i] > 0.0) {
-      step[i] = 1;
-      t_max[i] = (lower + res - o[i]) / d[i];
-      t_delta[i] = res / d[i];
-    } else if (d[i] < 0.0) {
-      step[i] = -1;
-      t_max[i] = (lower - o[i]) / d[i];
-      t_delta[i] = -res / d[i];
-    } else {
-      step[i] = 0;
-      t_max[i] = kInf;
-      t_delta[i] = kInf;
-    }
-  }
-  while (visit(key)) {
-    const int dim =
-        t_max[0] < t_max[1] ? (t_max[0] < t_max[2] ? 0 : 2) : (t_max[1] < t_max[2] ? 1 : 2);
-    if (!(t_max[dim] < length)) return;
-    const int next = int(key.k[dim]) + step[dim];
-    if (next < 0 || next >= 2 * KeyCoder::kMaxValue) return;
-    key.k[dim] = std::uint16_t(next);
-    t_max[dim] += t_delta[dim];
-  }
+  walk::ray(coder, o, d, length, std::forward<Visit>(visit));
 }
 
-// Parameter interval [t0, t1] where the line o + t d lies inside the box; false if it misses.
-bool clipToBox(const Vec3& o, const Vec3& d, const Vec3& lo, const Vec3& hi, double& t0,
-               double& t1) {
-  t0 = -kInf;
-  t1 = kInf;
-  for (int i = 0; i < 3; ++i) {
-    if (d[i] == 0.0) {
-      if (o[i] < lo[i] || o[i] > hi[i]) return false;
-      continue;
-    }
-    double a = (lo[i] - o[i]) / d[i];
-    double b = (hi[i] - o[i]) / d[i];
-    if (a > b) std::swap(a, b);
-    t0 = std::max(t0, a);
-    t1 = std::min(t1, b);
-  }
-  return t0 <= t1;
-}
+using walk::clipToBox;
 
 }  // namespace
 
