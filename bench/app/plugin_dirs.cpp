@@ -10,7 +10,7 @@ PluginRegistry loadRegistry(const std::vector<std::string>& plugin_dirs, bool qu
   PluginRegistry registry;
   for (const auto& d : plugin_dirs)
     if (!std::filesystem::is_directory(d))
-      throw std::runtime_error("--plugin-dir " + d + ": no such folder");
+      throw PluginError("--plugin-dir " + d + ": no such folder");
   std::vector<std::string> dirs = plugin_dirs;
   for (const auto& d : defaultPluginDirs()) dirs.push_back(d);
   registry.scan(dirs);

@@ -146,6 +146,18 @@ TEST(CliErrors, AnExistingRunIsNotOverwrittenWithoutForce) {
   EXPECT_EQ(slurp(out / "manifest.json"), "{\"precious\": true}\n");
 }
 
+TEST(CliErrors, MissingPluginDirAndBadYamlAreBadInput) {
+  const Result r = runCli("--plugin-dir /no/such/folder plugins");
+  EXPECT_EQ(r.code, 2) << r.output;
+  EXPECT_NE(r.output.find("--plugin-dir /no/such/folder: no such folder"), std::string::npos) << r.output;
+  const fs::path dir = scratch("bad_yaml");
+  fs::create_directories(dir);
+  std::ofstream(dir / "broken.yaml") << "scene: x.yaml\nsteps: [1\n";
+  const Result y = runCli("run " + (dir / "broken.yaml").string() + " --out " + (dir / "out").string());
+  EXPECT_EQ(y.code, 2) << y.output;
+  EXPECT_NE(y.output.find("broken.yaml:3: YAML syntax error"), std::string::npos) << y.output;
+}
+
 TEST(Cli, PluginsListsEveryParameterWithDefaults) {
   const Result r = runCli("-q plugins --json");
   ASSERT_EQ(r.code, 0) << r.output;
