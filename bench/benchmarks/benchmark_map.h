@@ -14,6 +14,7 @@
 #include <vector>
 
 #include "../../plugins/gains/bircher/bircher_gain.h"
+#include "bench_args.h"
 #include "../../plugins/gains/semantic/semantic_gain.h"
 #include "loop/world.h"
 #include "map/log_odds.h"
@@ -27,16 +28,6 @@ constexpr double kResolution = 0.4;
 constexpr double kGainRange = 8.0;
 constexpr int kYaws = 8;
 
-inline std::string scenePath() {
-  if (const char* env = std::getenv("NBV_BENCH_SCENE")) return env;
-  for (const char* rel : {"scenes/shipyard/scene.yaml", "scenes/ci_dock/scene.yaml"})
-    for (const char* root : {".", "..", "../.."}) {
-      const std::filesystem::path p = std::filesystem::path(root) / rel;
-      if (std::filesystem::exists(p)) return p.string();
-    }
-  throw std::runtime_error(
-      "no scene found: set NBV_BENCH_SCENE to a scene.yaml, or run from the repository root");
-}
 
 struct Setup {
   std::string scene_path;
@@ -58,7 +49,7 @@ inline Setup& setup() {
 inline void prepare(bool quick) {
   Setup& s = setup();
   s.quick = quick;
-  s.scene_path = scenePath();
+  s.scene_path = bench_args::scenePath();
   World world(s.scene_path, kResolution);
   s.workspace = world.scene().workspace;
   s.rig = rigPreset("M3");

@@ -30,7 +30,8 @@
 #include <string>
 #include <vector>
 
-#include "../../plugins/sensors/pinhole_rgbd/pinhole_rgbd.cpp"
+#include "../../plugins/sensors/pinhole_rgbd/pinhole_rgbd.h"
+#include "bench_args.h"
 #include "loop/world.h"
 #include "map/log_odds.h"
 #include "map/semantic_map.h"
@@ -69,21 +70,10 @@ std::map<std::string, double>& bestSeconds() {
   return m;
 }
 
-std::string scenePath() {
-  if (const char* env = std::getenv("NBV_BENCH_SCENE")) return env;
-  for (const char* rel : {"scenes/shipyard/scene.yaml", "scenes/ci_dock/scene.yaml"}) {
-    for (const char* root : {".", "..", "../.."}) {
-      const std::filesystem::path p = std::filesystem::path(root) / rel;
-      if (std::filesystem::exists(p)) return p.string();
-    }
-  }
-  throw std::runtime_error(
-      "no scene found: set NBV_BENCH_SCENE to a scene.yaml, or run from the repository root");
-}
 
 void prepare(bool quick) {
   Setup& s = setup();
-  s.scene_path = scenePath();
+  s.scene_path = bench_args::scenePath();
   World world(s.scene_path, kResolution);
   s.workspace = world.scene().workspace;
   const Rig rig = rigPreset("M3");
@@ -311,15 +301,9 @@ void report() {
 }  // namespace nbv
 
 int main(int argc, char** argv) {
-  bool quick = std::getenv("NBV_BENCH_QUICK") && std::string(std::getenv("NBV_BENCH_QUICK")) == "1";
-  std::vector<char*> args;
-  for (int i = 0; i < argc; ++i) {
-    if (std::strcmp(argv[i], "--quick") == 0)
-      quick = true;
-    else
-      args.push_back(argv[i]);
-  }
-  int n = int(args.size());
+  nbv::bench_args::Args args = nbv::bench_args::parse(argc, argv);
+  const bool quick = args.quick;
+  int n = args.argc();
   try {
     nbv::prepare(quick);
   } catch (const std::exception& e) {
@@ -342,7 +326,7 @@ int main(int argc, char** argv) {
   benchmark::RegisterBenchmark("ours_gaussian_k5", nbv::BM_Ours, true, true)
       ->Iterations(iters)
       ->Unit(benchmark::kMillisecond);
-  benchmark::Initialize(&n, args.data());
+  benchmark::Initialize(&n, args.argv.data());
   benchmark::RunSpecifiedBenchmarks();
   benchmark::Shutdown();
   nbv::report();

@@ -133,20 +133,11 @@ void report() {
 }  // namespace nbv
 
 int main(int argc, char** argv) {
-  bool quick = std::getenv("NBV_BENCH_QUICK") != nullptr;
-  std::vector<char*> args;
-  for (int i = 0; i < argc; ++i) {
-    if (std::strcmp(argv[i], "--quick") == 0) {
-      quick = true;
-      continue;
-    }
-    args.push_back(argv[i]);
-  }
-  static char min_time[] = "--benchmark_min_time=0.2";
-  if (quick) args.push_back(min_time);
-  int n = int(args.size());
+  nbv::bench_args::Args args = nbv::bench_args::parse(argc, argv, "--benchmark_min_time=0.2");
+  const bool quick = args.quick;
+  int n = args.argc();
   nbv::prepare(quick);
-  benchmark::Initialize(&n, args.data());
+  benchmark::Initialize(&n, args.argv.data());
   benchmark::RunSpecifiedBenchmarks();
   nbv::report();
   return 0;
