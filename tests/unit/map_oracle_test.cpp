@@ -4,7 +4,7 @@
 
 #include <vector>
 
-#include "plugins/segmenters/oracle/oracle.cpp"
+#include "plugins/segmenters/oracle/oracle.h"
 
 namespace nbv {
 namespace {

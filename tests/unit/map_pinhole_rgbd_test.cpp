@@ -8,7 +8,7 @@
 
 #include "map/log_odds.h"
 #include "map/semantic_map.h"
-#include "plugins/sensors/pinhole_rgbd/pinhole_rgbd.cpp"
+#include "plugins/sensors/pinhole_rgbd/pinhole_rgbd.h"
 
 namespace nbv {
 namespace {
