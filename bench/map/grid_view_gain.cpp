@@ -1,3 +1,4 @@
+#include "map/gain_batch.h"
 #include "map/grid_view_gain.h"
 
 #include <algorithm>
@@ -218,16 +219,8 @@ void GridViewGain::evaluate(const Vec3& position, std::span<const double> yaws,
         if (semantics)
           map_.classProbabilities(key, std::span<float>(s.probs.data() + j * k_n, k_n));
       }
-      const double res = map_.coder().resolution();
-      VoxelBatch batch;
-      batch.size = n;
-      batch.p_occupied = s.p.data();
-      batch.observed = s.observed.data();
-      batch.class_probs = semantics ? s.probs.data() : nullptr;
-      batch.num_classes = int(k_n);
-      batch.voxel_volume = res * res * res;
-      s.out.assign(n, 0.0f);
-      gain_.evaluate(batch, s.out);
+      evaluateGain(gain_, s.p, s.observed, semantics ? s.probs.data() : nullptr, int(k_n),
+                   map_.coder().resolution(), s.out);
       for (std::size_t j = 0; j < n; ++j) {
         s.values[s.pending[j]] = s.out[j];
         cache.values.emplace(s.keys[s.pending[j]].packed(), s.out[j]);

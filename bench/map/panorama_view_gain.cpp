@@ -1,3 +1,4 @@
+#include "map/gain_batch.h"
 #include "map/panorama_view_gain.h"
 
 #include <algorithm>
@@ -299,16 +300,10 @@ void PanoramaViewGain::valueVoxels(Scratch& scratch) const {
     if (semantics)
       map_.classProbabilities(cache.keys[v], std::span<float>(scratch.probs.data() + i * k_n, k_n));
   }
-  const double res = map_.coder().resolution();
-  VoxelBatch batch;
-  batch.size = n;
-  batch.p_occupied = scratch.p.data();
-  batch.observed = scratch.observed.data();
-  batch.class_probs = semantics ? scratch.probs.data() : nullptr;
-  batch.num_classes = int(k_n);
-  batch.voxel_volume = res * res * res;
-  scratch.values.assign(n, 0.0f);
-  gain_.evaluate(batch, scratch.values);
+  evaluateGain(gain_, std::span<const float>(scratch.p.data(), n),
+               std::span<const std::uint8_t>(scratch.observed.data(), n),
+               semantics ? scratch.probs.data() : nullptr, int(k_n), map_.coder().resolution(),
+               scratch.values);
   for (std::size_t i = 0; i < n; ++i) cache.values[scratch.pending[i]] = scratch.values[i];
 }
 

@@ -1,3 +1,4 @@
+#include "map/gain_batch.h"
 #include "map/reference_view_gain.h"
 
 #include <algorithm>
@@ -24,15 +25,8 @@ double sumGain(const SemanticMap& map, const GainFunction& gain, std::span<const
       map.classProbabilities(
           keys[i], std::span<float>(probs.data() + i * std::size_t(k_n), std::size_t(k_n)));
   }
-  const double res = map.coder().resolution();
-  VoxelBatch batch;
-  batch.size = keys.size();
-  batch.p_occupied = p.data();
-  batch.observed = observed.data();
-  batch.class_probs = semantics ? probs.data() : nullptr;
-  batch.num_classes = k_n;
-  batch.voxel_volume = res * res * res;
-  gain.evaluate(batch, values);
+  evaluateGain(gain, p, observed, semantics ? probs.data() : nullptr, k_n, map.coder().resolution(),
+               values);
   double sum = 0.0;
   for (float v : values) sum += v;
   return sum;

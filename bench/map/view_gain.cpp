@@ -1,3 +1,4 @@
+#include "map/gain_batch.h"
 #include "map/view_gain.h"
 
 #include "map/voxel_walk.h"
@@ -192,15 +193,8 @@ void MapViewGain::evaluate(const Vec3& position, std::span<const double> yaws,
             e.key, std::span<float>(class_probs.data() + at, std::size_t(num_classes)));
       }
     }
-    VoxelBatch batch;
-    batch.size = p_occupied.size();
-    batch.p_occupied = p_occupied.data();
-    batch.observed = observed.data();
-    batch.class_probs = semantics ? class_probs.data() : nullptr;
-    batch.num_classes = num_classes;
-    batch.voxel_volume = res * res * res;
-    values.assign(batch.size, 0.0f);
-    if (batch.size > 0) gain_.evaluate(batch, values);
+    evaluateGain(gain_, p_occupied, observed, semantics ? class_probs.data() : nullptr,
+                 num_classes, res, values);
     double sum = 0.0;
     for (float v : values) sum += v;
     gains[y] = sum;
