@@ -16,7 +16,7 @@ packages=(
   libembree-dev libbullet-dev liboctomap-dev libeigen3-dev libopencv-dev
   libboost-dev libboost-filesystem-dev libyaml-cpp-dev libcli11-dev libtbb-dev libassimp-dev
   nlohmann-json3-dev libgtest-dev libgmock-dev libbenchmark-dev
-  python3-numpy python3-torch python3-onnx python3-matplotlib
+  python3-numpy python3-torch python3-onnx python3-matplotlib python3-pil
 )
 
 install_missing() {
