@@ -20,6 +20,9 @@ using Action = std::function<int()>;
 
 Action addRunCommand(CLI::App& app, Common& common);
 Action addPluginsCommand(CLI::App& app, Common& common);
+Action addRenderCommand(CLI::App& app, Common& common);
+Action addDatasetCommand(CLI::App& app, Common& common);
+Action addSegevalCommand(CLI::App& app, Common& common);
 
 
 }  // namespace nbv::cli

@@ -37,6 +37,9 @@ int main(int argc, char** argv) {
   auto add = [&](nbv::cli::Action a) { actions.emplace_back(app.get_subcommands({}).back(), a); };
   add(nbv::cli::addRunCommand(app, common));
   add(nbv::cli::addPluginsCommand(app, common));
+  add(nbv::cli::addRenderCommand(app, common));
+  add(nbv::cli::addDatasetCommand(app, common));
+  add(nbv::cli::addSegevalCommand(app, common));
 
   try {
     app.parse(argc, argv);

@@ -179,13 +179,20 @@ nlohmann::json Episode::run(const EpisodeOptions& options) {
     writeJson((out / "manifest.json").string(), manifest);
   };
 
+  // RGB costs shading and shadow rays: only when the segmenter looks at it or images are kept.
+  RenderOptions render_options;
+  render_options.rgb = !s.segmenter->usesGroundTruth() || c.write_images;
+  render_options.appearance =
+      Appearance::make(parseRgbStyle(c.rgb_style), deriveSeed(c.seed, "appearance"));
+  render_options.appearance.shadows = c.rgb_shadows;
+
   nlohmann::json summary;
   try {
     for (int it = 0; it < c.steps; ++it) {
       const auto t_step = Clock::now();
       // Sense.
       auto t0 = Clock::now();
-      s.world.renderer().renderRig(c.rig, pose, frames, RenderOptions{true, true, true});
+      s.world.renderer().renderRig(c.rig, pose, frames, render_options);
       for (std::size_t ci = 0; ci < frames.size(); ++ci) {
         Frame& f = frames[ci];
         Rng rng(deriveSeed(c.seed, "noise/" + std::to_string(it) + "/" + std::to_string(ci)));
@@ -205,7 +212,7 @@ nlohmann::json Episode::run(const EpisodeOptions& options) {
         probs.assign(npx * K, 0.0f);
         SegmenterInput in;
         in.camera = &cam;
-        in.rgb = {f.rgb.data(), f.width, f.height, 3};
+        if (!f.rgb.empty()) in.rgb = {f.rgb.data(), f.width, f.height, 3};
         in.depth = {f.depth.data(), f.width, f.height, 1};
         in.labels = {f.labels.data(), f.width, f.height, 1};
         s.segmenter->segment(in, ProbabilityImage{probs.data(), f.width, f.height, K});

@@ -143,7 +143,7 @@ RunConfig loadRunConfig(const std::string& path, const std::vector<Override>& ov
   }
   Reader r(path, overridden);
   r.checkKeys(root, "", {"scene", "seed", "steps", "rig", "map", "uav", "fusion", "view_gain",
-                         "stop", "output", "sensor", "segmenter", "gain", "planner"});
+                         "render", "stop", "output", "sensor", "segmenter", "gain", "planner"});
   RunConfig c;
   c.path = path;
   const std::string scene = r.get<std::string>(root, "scene", "scene", "");
@@ -187,6 +187,14 @@ RunConfig loadRunConfig(const std::string& path, const std::vector<Override>& ov
     if (v["angular_step"])
       c.view_gain_angular_step =
           r.positive<double>(v, "angular_step", "view_gain.angular_step", 0.025);
+  }
+  if (const auto v = root["render"]) {
+    r.checkKeys(v, "render", {"style", "shadows"});
+    c.rgb_style = r.get<std::string>(v, "style", "render.style", c.rgb_style);
+    if (c.rgb_style != "A" && c.rgb_style != "B")
+      throw ConfigError(r.where(v["style"], "render.style") +
+                        ": key 'render.style': expected 'A' or 'B', got '" + c.rgb_style + "'");
+    c.rgb_shadows = r.get<bool>(v, "shadows", "render.shadows", c.rgb_shadows);
   }
   if (const auto s = root["stop"]) {
     r.checkKeys(s, "stop", {"max_stuck_steps"});

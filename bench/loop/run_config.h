@@ -50,6 +50,10 @@ struct RunConfig {
   double view_gain_angular_step = 0.0;  // panorama: radians between rays; 0 = from the resolution
   int max_stuck_steps = 30;      // consecutive "no path" answers before the run ends
   bool write_images = false;
+  // RGB look in the loop (only rendered when the segmenter reads RGB or images are written):
+  // style A or B, lighting and colours drawn from the run seed, shadow rays on or off.
+  std::string rgb_style = "A";
+  bool rgb_shadows = true;
   PluginConfig sensor, segmenter, gain, planner;
   YAML::Node resolved;  // the config after --set, for the manifest
 };

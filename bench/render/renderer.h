@@ -1,11 +1,13 @@
 // Ray-cast rendering of a camera rig with Embree, parallel over image tiles (TBB).
 #pragma once
 
+#include <nbv/types.h>
+
 #include <cstdint>
 #include <vector>
 
-#include <nbv/types.h>
-
+#include "render/appearance.h"
+#include "render/materials.h"
 #include "scene/embree_scene.h"
 #include "scene/scene.h"
 
@@ -28,6 +30,7 @@ struct RenderOptions {
   bool depth = true;
   bool labels = true;
   bool rgb = true;
+  Appearance appearance{};  // RGB only: light, palette, textures, style
 };
 
 class Renderer {
@@ -43,11 +46,19 @@ class Renderer {
  private:
   const EmbreeScene& embree_;
   const SceneDescription& scene_;
+  std::vector<MeshShape> shapes_;  // per mesh, what its geometry says about its texture
 };
 
 // Direction of the ray through pixel centre (x + 0.5, y + 0.5) in the camera frame, z = 1.
 inline Vec3 pixelRay(const CameraIntrinsics& k, double x, double y) {
   return Vec3((x + 0.5 - k.cx) / k.fx, (y + 0.5 - k.cy) / k.fy, 1.0);
+}
+
+// The world-frame direction the renderer traces for pixel (x, y), bit for bit, given the camera's
+// world rotation in float: benchmarks and tests that re-trace the same rays use this.
+inline Eigen::Vector3f worldRayDirection(const Eigen::Matrix3f& world_R_camera,
+                                         const CameraIntrinsics& k, int x, int y) {
+  return world_R_camera * pixelRay(k, x, y).cast<float>();
 }
 
 }  // namespace nbv

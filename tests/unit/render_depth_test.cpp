@@ -152,17 +152,16 @@ TEST(RenderDepth, MissesAreSkyWithNoDepth) {
   for (std::size_t p = 0; p < f.labels.size(); ++p) {
     ASSERT_EQ(f.labels[p], kSky);
     ASSERT_EQ(f.depth[p], 0.0f);
-    ASSERT_EQ(f.rgb[3 * p + 0], 51);  // the sky class colour (0.2, 0.4, 1.0)
-    ASSERT_EQ(f.rgb[3 * p + 1], 102);
-    ASSERT_EQ(f.rgb[3 * p + 2], 255);
   }
+  // Without a sky class misses have no label, but RGB still shows the sky.
   SceneDescription no_sky = knownScene();
   no_sky.classes.sky = -1;
   const EmbreeScene embree2(no_sky);
   const Renderer renderer2(embree2, no_sky);
-  renderer2.render(smallCamera(), Pose{Vec3::Zero(), M_PI}.transform(), f);
-  EXPECT_EQ(f.labels[0], kNoLabel);
-  EXPECT_EQ(f.rgb[0], 0);
+  Frame g;
+  renderer2.render(smallCamera(), Pose{Vec3::Zero(), M_PI}.transform(), g);
+  EXPECT_EQ(g.labels[0], kNoLabel);
+  EXPECT_EQ(g.rgb, f.rgb);
 }
 
 TEST(RenderDepth, OutOfRangeKeepsLabelDropsDepth) {

@@ -1,0 +1,1 @@
+nbv_bench_plugin(nbv_planner_frontier frontier.cpp)

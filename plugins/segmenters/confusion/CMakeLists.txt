@@ -1,0 +1,1 @@
+nbv_bench_plugin(nbv_segmenter_confusion confusion.cpp)

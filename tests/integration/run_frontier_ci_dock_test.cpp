@@ -1,0 +1,96 @@
+// A whole CLI run on scenes/ci_dock with the frontier planner swapped in by --set alone: it
+// completes, the referee sees no collision, the UAV moves and maps, the planner's statistics
+// become metrics columns, and the same seed repeats the run exactly.
+#include <gtest/gtest.h>
+
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <nlohmann/json.hpp>
+#include <sstream>
+#include <string>
+#include <vector>
+
+namespace {
+
+namespace fs = std::filesystem;
+
+struct Result {
+  int code = 0;
+  std::string output;
+};
+
+Result runCli(const std::string& args) {
+  const std::string cmd = std::string(NBV_CLI) + " " + args + " 2>&1";
+  Result r;
+  FILE* pipe = ::popen(cmd.c_str(), "r");
+  if (!pipe) return {-1, "popen failed"};
+  char buf[4096];
+  while (std::fgets(buf, sizeof(buf), pipe)) r.output += buf;
+  const int status = ::pclose(pipe);
+  r.code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+  return r;
+}
+
+std::string slurp(const fs::path& p) {
+  std::ifstream in(p);
+  std::stringstream ss;
+  ss << in.rdbuf();
+  return ss.str();
+}
+
+std::vector<std::string> split(const std::string& line) {
+  std::vector<std::string> out;
+  std::stringstream ss(line);
+  std::string cell;
+  while (std::getline(ss, cell, ',')) out.push_back(cell);
+  return out;
+}
+
+fs::path scratch(const std::string& name) {
+  const fs::path p = fs::path(NBV_BINARY_DIR) / "test_runs" / name;
+  fs::remove_all(p);
+  fs::create_directories(p.parent_path());
+  return p;
+}
+
+const std::string kConfig = std::string(NBV_SOURCE_DIR) + "/scenes/ci_dock/run.yaml";
+
+TEST(FrontierCiDockRun, ThirtyStepsAreSafeMoveMapAndRepeatExactly) {
+  const fs::path a = scratch("frontier_ci_dock_a"), b = scratch("frontier_ci_dock_b");
+  const std::string args =
+      "-q run " + kConfig + " --steps 30 --seed 3 --set rig=M3 --set planner.type=frontier --out ";
+  const Result ra = runCli(args + a.string());
+  ASSERT_EQ(ra.code, 0) << ra.output;
+  const auto manifest = nlohmann::json::parse(slurp(a / "manifest.json"));
+  EXPECT_EQ(manifest["status"], "completed");
+  EXPECT_EQ(manifest["plugins"]["planner"]["type"], "frontier");
+  const auto summary = nlohmann::json::parse(slurp(a / "summary.json"));
+  EXPECT_EQ(summary["collisions"].get<double>(), 0.0);
+  EXPECT_GT(summary["path_length_m"].get<double>(), 3.0) << summary["stop_reason"];
+  EXPECT_EQ(summary["steps"].get<int>(), 30) << summary["stop_reason"];
+
+  std::ifstream in(a / "metrics.csv");
+  std::string line;
+  ASSERT_TRUE(std::getline(in, line));
+  const std::vector<std::string> header = split(line);
+  std::size_t frontier_col = header.size(), occ_col = header.size();
+  for (std::size_t i = 0; i < header.size(); ++i) {
+    if (header[i] == "planner_frontier_voxels") frontier_col = i;
+    if (header[i] == "occupied_cells") occ_col = i;
+  }
+  ASSERT_LT(frontier_col, header.size()) << line;
+  ASSERT_LT(occ_col, header.size());
+  std::vector<std::vector<std::string>> rows;
+  while (std::getline(in, line)) rows.push_back(split(line));
+  ASSERT_EQ(rows.size(), 30u);
+  EXPECT_GT(std::stod(rows.front()[frontier_col]), 0.0);
+  EXPECT_GT(std::stod(rows.back()[occ_col]), std::stod(rows.front()[occ_col]));
+
+  const Result rb = runCli(args + b.string());
+  ASSERT_EQ(rb.code, 0) << rb.output;
+  EXPECT_EQ(slurp(a / "trajectory.csv"), slurp(b / "trajectory.csv"));
+  EXPECT_EQ(slurp(a / "map.ply"), slurp(b / "map.ply"));
+}
+
+}  // namespace
