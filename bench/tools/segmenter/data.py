@@ -1,0 +1,251 @@
+"""Read `nbv-bench dataset` folders (contract: briefs/dataset_format.md) and augment batches.
+
+A dataset folder holds dataset.json, manifest.csv, rgb/<image>.png and labels/<image>.png. Labels
+are class ids into the dataset's "classes"; load() maps them onto the model's class list by name,
+so a dataset with a different class order still trains the same channels.
+
+Augmentation runs on whole batches in torch, drawn from a torch.Generator, so a seed fixes it:
+random scaled crop and horizontal flip (geometry, labels follow with nearest sampling), then a
+heavy colour chain for crossing the style gap (brightness, contrast, saturation, hue rotation,
+channel permutation, grayscale, inversion, gamma, per-channel gain, blur, noise).
+"""
+
+import csv
+import json
+import math
+import os
+
+import numpy as np
+import torch
+import torch.nn.functional as F
+
+FORMAT = "nbv-dataset/1"
+IGNORE = 255  # label value for pixels outside a crop (never produced by the bench)
+
+
+def _read_png(path):
+    from PIL import Image
+    with Image.open(path) as im:
+        return np.array(im)
+
+
+def read_meta(folder):
+    path = os.path.join(folder, "dataset.json")
+    if not os.path.isfile(path):
+        raise FileNotFoundError("%s: no dataset.json; expected a folder written by "
+                                "`nbv-bench dataset ... --out DIR`" % folder)
+    with open(path) as f:
+        meta = json.load(f)
+    if meta.get("format") != FORMAT:
+        raise ValueError("%s: format %r; expected %r" % (path, meta.get("format"), FORMAT))
+    return meta
+
+
+def image_names(folder):
+    path = os.path.join(folder, "manifest.csv")
+    with open(path, newline="") as f:
+        rows = list(csv.DictReader(f))
+    if not rows or "image" not in rows[0]:
+        raise ValueError("%s: expected a header with an 'image' column and one row per image" %
+                         path)
+    return [r["image"] for r in rows]
+
+
+def class_map(dataset_classes, model_classes, where):
+    """Lookup table dataset id -> model id (by name)."""
+    lut = np.full(256, IGNORE, dtype=np.uint8)
+    for i, name in enumerate(dataset_classes):
+        if name not in model_classes:
+            raise ValueError("%s: class %r is not one of the model's classes %s" %
+                             (where, name, model_classes))
+        lut[i] = model_classes.index(name)
+    return lut
+
+
+def load(folder, model_classes, limit=None):
+    """Returns (rgb uint8 N x H x W x 3, labels uint8 N x H x W, names, meta)."""
+    meta = read_meta(folder)
+    lut = class_map(meta["classes"], list(model_classes), folder)
+    names = image_names(folder)[:limit]
+    h, w = int(meta["height"]), int(meta["width"])
+    rgb = np.empty((len(names), h, w, 3), dtype=np.uint8)
+    lab = np.empty((len(names), h, w), dtype=np.uint8)
+    for i, name in enumerate(names):
+        img = _read_png(os.path.join(folder, "rgb", name + ".png"))
+        if img.ndim != 3 or img.shape[2] < 3 or img.shape[:2] != (h, w):
+            raise ValueError("%s/rgb/%s.png: shape %s; expected %dx%dx3" %
+                             (folder, name, img.shape, h, w))
+        rgb[i] = img[:, :, :3]
+        lb = _read_png(os.path.join(folder, "labels", name + ".png"))
+        if lb.shape != (h, w):
+            raise ValueError("%s/labels/%s.png: shape %s; expected %dx%d, 1 channel" %
+                             (folder, name, lb.shape, h, w))
+        if lb.max() >= len(meta["classes"]):
+            raise ValueError("%s/labels/%s.png: class id %d; dataset has %d classes" %
+                             (folder, name, lb.max(), len(meta["classes"])))
+        lab[i] = lut[lb]
+    return rgb, lab, names, meta
+
+
+def to_tensor(rgb, lab, mean, std):
+    """uint8 NHWC / NHW -> normalised float NCHW and int64 NHW."""
+    x = torch.from_numpy(rgb).permute(0, 3, 1, 2).float().div_(255.0)
+    x = (x - torch.tensor(mean).view(1, 3, 1, 1)) / torch.tensor(std).view(1, 3, 1, 1)
+    return x, torch.from_numpy(lab).long()
+
+
+def _u(g, n, lo, hi):
+    return lo + (hi - lo) * torch.rand(n, generator=g)
+
+
+def geometric(x, y, out_size, g, scale=(0.25, 1.0)):
+    """Random crop of area fraction `scale` (keeps aspect), resized to out_size, and horizontal
+    flip. x float N3HW in [0,1], y long NHW."""
+    n, _, h, w = x.shape
+    xs, ys = [], []
+    s = _u(g, n, scale[0], scale[1]).sqrt()
+    fx, fy = torch.rand(n, generator=g), torch.rand(n, generator=g)
+    flip = torch.rand(n, generator=g) < 0.5
+    for i in range(n):
+        ch, cw = max(8, int(round(h * s[i].item()))), max(8, int(round(w * s[i].item())))
+        y0, x0 = int(fy[i].item() * (h - ch)), int(fx[i].item() * (w - cw))
+        xi = x[i:i + 1, :, y0:y0 + ch, x0:x0 + cw]
+        yi = y[i:i + 1, y0:y0 + ch, x0:x0 + cw]
+        xi = F.interpolate(xi, size=out_size, mode="bilinear", align_corners=False,
+                           antialias=True)
+        yi = F.interpolate(yi[:, None].float(), size=out_size, mode="nearest")[:, 0].long()
+        if flip[i]:
+            xi, yi = xi.flip(-1), yi.flip(-1)
+        xs.append(xi)
+        ys.append(yi)
+    return torch.cat(xs), torch.cat(ys)
+
+
+def _gray(x):
+    return (0.299 * x[:, 0:1] + 0.587 * x[:, 1:2] + 0.114 * x[:, 2:3])
+
+
+def _hue_rotate(x, angle):
+    """Rotate hue by `angle` (radians, per sample) about the gray axis (a linear map)."""
+    c, s = torch.cos(angle), torch.sin(angle)
+    k = 1.0 / 3.0
+    sq = math.sqrt(1.0 / 3.0)
+    # Rodrigues rotation about (1,1,1)/sqrt(3).
+    m = torch.zeros(x.shape[0], 3, 3)
+    for i in range(3):
+        for j in range(3):
+            base = c * (1.0 if i == j else 0.0) + (1 - c) * k
+            if i != j:
+                sign = 1.0 if (j - i) % 3 == 2 else -1.0
+                base = base + sign * sq * s
+            m[:, i, j] = base
+    return torch.einsum("nij,njhw->nihw", m, x)
+
+
+def _blur(x, sigma):
+    r = 2
+    t = torch.arange(-r, r + 1, dtype=torch.float32)
+    k = torch.exp(-0.5 * (t / sigma) ** 2)
+    k = k / k.sum()
+    c = x.shape[1]
+    x = F.conv2d(F.pad(x, (r, r, 0, 0), mode="replicate"), k.view(1, 1, 1, -1).repeat(c, 1, 1, 1),
+                 groups=c)
+    return F.conv2d(F.pad(x, (0, 0, r, r), mode="replicate"),
+                    k.view(1, 1, -1, 1).repeat(c, 1, 1, 1), groups=c)
+
+
+def colour(x, g, strength=1.0):
+    """Heavy photometric jitter on x float N3HW in [0,1]; per sample, seeded by g."""
+    n = x.shape[0]
+    out = []
+    for i in range(n):
+        xi = x[i:i + 1]
+        r = torch.rand(12, generator=g)
+        if r[0] < 0.8 * strength:  # hue rotation, any angle
+            xi = _hue_rotate(xi, (2 * math.pi * torch.rand(1, generator=g)))
+        if r[1] < 0.5 * strength:  # channel permutation
+            xi = xi[:, torch.randperm(3, generator=g)]
+        if r[2] < 0.8:  # saturation
+            gr = _gray(xi)
+            xi = gr + (xi - gr) * _u(g, 1, 0.0, 2.0).item()
+        if r[3] < 0.8:  # contrast
+            m = xi.mean()
+            xi = m + (xi - m) * _u(g, 1, 0.5, 1.6).item()
+        if r[4] < 0.8:  # brightness
+            xi = xi * _u(g, 1, 0.5, 1.5).item()
+        if r[5] < 0.5:  # per-channel gain (white balance)
+            xi = xi * _u(g, 3, 0.75, 1.25).view(1, 3, 1, 1)
+        xi = xi.clamp(0, 1)
+        if r[6] < 0.5:  # gamma
+            xi = xi.clamp_min(1e-4) ** _u(g, 1, 0.6, 1.6).item()
+        if r[7] < 0.15 * strength:  # grayscale
+            xi = _gray(xi).repeat(1, 3, 1, 1)
+        if r[8] < 0.1 * strength:  # inversion
+            xi = 1.0 - xi
+        if r[9] < 0.3:  # blur
+            xi = _blur(xi, _u(g, 1, 0.4, 1.5).item())
+        if r[10] < 0.5:  # noise
+            sigma = _u(g, 1, 0.0, 0.06).item()
+            xi = xi + sigma * torch.randn(xi.shape, generator=g)
+        out.append(xi.clamp(0, 1))
+    return torch.cat(out)
+
+
+def normalise(x, mean, std):
+    return (x - torch.tensor(mean).view(1, 3, 1, 1)) / torch.tensor(std).view(1, 3, 1, 1)
+
+
+def _batch_seed(seed, epoch, index):
+    return (seed * 1000003 + epoch * 10007 + index) % (2 ** 63)
+
+
+class _EpochBatches(torch.utils.data.Dataset):
+    """Batch `index` of one epoch; its augmentation has its own generator, so results do not
+    depend on how many worker processes build the batches or in which order."""
+
+    def __init__(self, owner, order, epoch):
+        self.o, self.order, self.epoch = owner, order, epoch
+
+    def __len__(self):
+        return len(self.o)
+
+    def __getitem__(self, b):
+        o = self.o
+        idx = np.sort(self.order[b * o.batch:(b + 1) * o.batch])
+        x = torch.from_numpy(o.rgb[idx]).permute(0, 3, 1, 2).float().div_(255.0)
+        y = torch.from_numpy(o.lab[idx]).long()
+        if o.augment:
+            g = torch.Generator().manual_seed(_batch_seed(o.seed, self.epoch, b))
+            x, y = geometric(x, y, o.out_size, g, o.crop_area)
+            x = colour(x, g, o.colour_strength)
+        elif tuple(x.shape[2:]) != tuple(o.out_size):
+            x = F.interpolate(x, size=o.out_size, mode="bilinear", align_corners=False,
+                              antialias=True)
+            y = F.interpolate(y[:, None].float(), size=o.out_size, mode="nearest")[:, 0].long()
+        return normalise(x, o.mean, o.std), y
+
+
+class Batches:
+    """Epochs of augmented batches, fully determined by `seed` (order and augmentation), built
+    in `workers` background processes (0: in the caller) so augmentation overlaps training."""
+
+    def __init__(self, rgb, lab, batch, seed, out_size, mean, std, augment=True,
+                 crop_area=(0.25, 1.0), workers=1, colour_strength=1.0):
+        self.rgb, self.lab, self.colour_strength = rgb, lab, colour_strength
+        self.batch, self.out_size, self.mean, self.std = batch, out_size, mean, std
+        self.augment, self.crop_area, self.seed, self.workers = augment, crop_area, seed, workers
+        self.epoch = 0
+
+    def __len__(self):
+        return len(self.rgb) // self.batch
+
+    def __iter__(self):
+        g = torch.Generator().manual_seed(_batch_seed(self.seed, self.epoch, 999999))
+        order = torch.randperm(len(self.rgb), generator=g).numpy()
+        ds = _EpochBatches(self, order, self.epoch)
+        self.epoch += 1
+        loader = torch.utils.data.DataLoader(ds, batch_size=None, shuffle=False,
+                                             num_workers=self.workers,
+                                             prefetch_factor=4 if self.workers else 2)
+        for x, y in loader:
+            yield x, y

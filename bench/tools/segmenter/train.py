@@ -1,0 +1,228 @@
+#!/usr/bin/python3
+"""One entry point for the shipped segmenter: render data with the bench, train, export, evaluate.
+
+    /usr/bin/python3 bench/tools/segmenter/train.py --config bench/tools/segmenter/config.json
+
+Steps (each skipped when its output already exists, so a rerun resumes; training resumes after
+the last finished stage when the checkpoint's recipe matches the config):
+ 1. shipyards: bench/tools/gen_shipyard.py --seed S into WORK/scenes/sS (scene seed 1 is the
+    shipped scenes/shipyard; it is regenerated too, the generator is byte-deterministic), each with
+    a run.yaml copied from base_run;
+ 2. datasets: `nbv-bench dataset WORK/scenes/sS/run.yaml --views N --style A|B --seed D --out ..`;
+ 3. training (CPU, torch.set_num_threads(2), torch.manual_seed(seed), seeded batch order and
+    augmentation): stages of (input size, epochs, batch, lr) with AdamW and a poly learning rate,
+    cross-entropy (eq. 4) on the main head plus aux_weight x the two auxiliary context heads;
+ 4. export to ONNX + sidecars (export.py), evaluation on the test sets (evaluate.py), and
+    MODEL_CARD.md beside the model.
+"""
+
+import argparse
+import json
+import os
+import platform
+import shutil
+import subprocess
+import sys
+import time
+
+import numpy as np
+import torch
+import torch.nn.functional as F
+
+HERE = os.path.dirname(os.path.abspath(__file__))
+sys.path.insert(0, HERE)
+import data  # noqa: E402
+import evaluate  # noqa: E402
+import export  # noqa: E402
+from model import BiSeNetSmall, count_params  # noqa: E402
+
+ROOT = os.path.abspath(os.path.join(HERE, "..", "..", ".."))
+
+
+def rooted(p):
+    return p if os.path.isabs(p) else os.path.join(ROOT, p)
+
+
+def log(msg):
+    print(time.strftime("%H:%M:%S"), msg, flush=True)
+
+
+def make_scene(work, base_run, seed):
+    out = os.path.join(work, "scenes", "s%d" % seed)
+    run = os.path.join(out, "run.yaml")
+    if not os.path.isfile(run):
+        subprocess.run([sys.executable, os.path.join(ROOT, "bench", "tools", "gen_shipyard.py"),
+                        "--seed", str(seed), "--out", out], check=True)
+        shutil.copyfile(base_run, run)  # its `scene: scene.yaml` is relative to the run file
+    return run
+
+
+def dataset_dir(work, spec):
+    return os.path.join(work, "data", "s%d_%s_v%d_d%d" % (spec["scene_seed"], spec["style"],
+                                                          spec["views"], spec["seed"]))
+
+
+def make_dataset(cfg, spec):
+    out = dataset_dir(cfg["work"], spec)
+    if os.path.isfile(os.path.join(out, "dataset.json")):
+        return out
+    run = make_scene(cfg["work"], rooted(cfg["base_run"]), spec["scene_seed"])
+    cmd = [rooted(cfg["bench"]), "dataset", run, "--views", str(spec["views"]), "--style",
+           spec["style"], "--seed", str(spec["seed"]), "--out", out]
+    log(" ".join(cmd))
+    t = time.time()
+    rc = subprocess.run(cmd, stdout=subprocess.DEVNULL).returncode
+    if rc != 0:
+        # Accept a crash after the last file was written (seen once at process exit), but only if
+        # the folder is complete: dataset.json plus one manifest row per view and camera.
+        done = os.path.isfile(os.path.join(out, "dataset.json"))
+        if not done or len(data.image_names(out)) != spec["views"] * len(
+                data.read_meta(out)["cameras"]):
+            raise RuntimeError("%s failed with exit code %d" % (" ".join(cmd), rc))
+        log("warning: exit code %d after a complete dataset; kept %s" % (rc, out))
+    log("dataset %s in %.0f s" % (out, time.time() - t))
+    return out
+
+
+def poly(lr, step, total):
+    return lr * (1.0 - step / max(1, total)) ** 0.9
+
+
+def _recipe(cfg):
+    """What a checkpoint's weights depend on besides its stages."""
+    return {k: cfg[k] for k in ("seed", "arch", "classes", "mean", "std", "train", "aux_weight",
+                                "weight_decay")}
+
+
+def train(cfg, rgb, lab, ckpt_path):
+    """Runs cfg's stages; saves a checkpoint after each one and resumes from it when its recipe
+    and finished stages match the config (so appending a stage trains only that stage)."""
+    torch.manual_seed(cfg["seed"])
+    model = BiSeNetSmall(num_classes=len(cfg["classes"]), **cfg["arch"])
+
+    def new_opt():
+        return torch.optim.AdamW(model.parameters(), lr=cfg["stages"][0]["lr"],
+                                 weight_decay=cfg["weight_decay"])
+
+    opt = new_opt()
+    history, done, before = [], 0, 0.0
+    if os.path.isfile(ckpt_path):
+        ckpt = torch.load(ckpt_path, map_location="cpu")
+        n = len(ckpt.get("stages", []))
+        if ckpt.get("recipe") == _recipe(cfg) and ckpt["stages"] == cfg["stages"][:n]:
+            model.load_state_dict(ckpt["state_dict"])
+            if ckpt.get("optimizer"):
+                opt.load_state_dict(ckpt["optimizer"])
+            history, done, before = ckpt["history"], n, ckpt["train_seconds"]
+            log("resuming after %d finished stage(s) from %s" % (n, ckpt_path))
+    t0 = time.time() - before
+    for si, st in enumerate(cfg["stages"]):
+        if si < done:
+            continue
+        if st.get("reset_optimizer"):
+            opt = new_opt()
+        batches = data.Batches(rgb, lab, st["batch"], cfg["seed"] * 1000 + si, tuple(st["size"]),
+                               cfg["mean"], cfg["std"], crop_area=tuple(st["crop_area"]),
+                               workers=cfg.get("workers", 1),
+                               colour_strength=st.get("colour_strength", 1.0))
+        # Optional per-class loss weights (e.g. to lift the rare Unknown class).
+        weight = torch.tensor(st["class_weight"]) if st.get("class_weight") else None
+
+        def ce(logits, y):
+            return F.cross_entropy(logits, y, weight=weight, ignore_index=data.IGNORE)
+
+        total, step, epoch = st["steps"], 0, 0
+        while step < total:
+            model.train()
+            te, loss_sum, n = time.time(), 0.0, 0
+            for x, y in batches:
+                for group in opt.param_groups:
+                    group["lr"] = poly(st["lr"], step, total)
+                out, a16, a32 = model(x)
+                loss = ce(out, y) + cfg["aux_weight"] * (ce(a16, y) + ce(a32, y))
+                opt.zero_grad()
+                loss.backward()
+                opt.step()
+                loss_sum += loss.item()
+                n += 1
+                step += 1
+                if step % 50 == 0:
+                    log("  step %d/%d loss %.4f (%.2f s/step)" % (step, total, loss.item(),
+                                                                 (time.time() - te) / n))
+                if step >= total:
+                    break
+            row = {"stage": si, "epoch": epoch, "steps": n, "size": st["size"],
+                   "loss": loss_sum / max(1, n), "seconds": time.time() - te}
+            history.append(row)
+            log("stage %d epoch %d size %s loss %.4f (%d steps, %.0f s, total %.0f s)" %
+                (si, epoch, st["size"], row["loss"], n, row["seconds"], time.time() - t0))
+            epoch += 1
+        torch.save({"state_dict": model.state_dict(), "optimizer": opt.state_dict(),
+                    "classes": cfg["classes"], "mean": cfg["mean"], "std": cfg["std"],
+                    "arch": cfg["arch"], "recipe": _recipe(cfg), "stages": cfg["stages"][:si + 1],
+                    "history": history, "train_seconds": time.time() - t0}, ckpt_path)
+    return model.eval(), history, time.time() - t0
+
+
+def main():
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--config", default=os.path.join(HERE, "config.json"))
+    parser.add_argument("--bench", help="nbv-bench binary (default: the config's 'bench')")
+    parser.add_argument("--data-only", action="store_true", help="stop after the datasets")
+    parser.add_argument("--skip-train", action="store_true",
+                        help="use WORK/checkpoint.pt as it is (export and evaluate only)")
+    args = parser.parse_args()
+    with open(args.config) as f:
+        cfg = json.load(f)
+    cfg["work"] = rooted(cfg["work"])
+    if args.bench:
+        cfg["bench"] = os.path.abspath(args.bench)
+    # One compute thread by default: with other jobs on the 2 cores, OpenMP's barriers make two
+    # threads several times slower than one; augmentation runs in a worker process instead.
+    torch.set_num_threads(cfg.get("threads", 1))
+    os.makedirs(cfg["work"], exist_ok=True)
+
+    train_dirs = [make_dataset(cfg, s) for s in cfg["train"]]
+    test_dirs = [make_dataset(cfg, s) for s in cfg["test"]]
+    if args.data_only:
+        return
+
+    parts = [data.load(d, cfg["classes"]) for d in train_dirs]
+    rgb = np.concatenate([p[0] for p in parts])
+    lab = np.concatenate([p[1] for p in parts])
+    log("train images %d from %s" % (len(rgb), train_dirs))
+
+    ckpt_path = os.path.join(cfg["work"], "checkpoint.pt")
+    if args.skip_train:
+        ckpt = torch.load(ckpt_path, map_location="cpu")
+        model = BiSeNetSmall(num_classes=len(cfg["classes"]), **cfg["arch"])
+        model.load_state_dict(ckpt["state_dict"])
+        history, seconds = ckpt["history"], ckpt["train_seconds"]
+    else:
+        model, history, seconds = train(cfg, rgb, lab, ckpt_path)
+    model.eval()
+
+    out_dir = rooted(cfg["out"])
+    onnx_path, digest = export.export(model, out_dir, cfg["stem"], cfg["classes"], cfg["mean"],
+                                      cfg["std"])
+    results = {}
+    for spec, d in zip(cfg["test"], test_dirs):
+        trgb, tlab, names, _ = data.load(d, cfg["classes"])
+        s = evaluate.evaluate(model, trgb, tlab, cfg["classes"], cfg["mean"], cfg["std"])
+        s["images"] = len(names)
+        results[spec["name"]] = s
+        log(evaluate.format_scores(spec["name"], s))
+    info = {"config": cfg, "train_images": int(len(rgb)), "train_seconds": seconds,
+            "history": history, "params": count_params(model),
+            "onnx": os.path.relpath(onnx_path, ROOT),
+            "onnx_bytes": os.path.getsize(onnx_path), "sha256": digest, "results": results,
+            "torch": torch.__version__, "python": platform.python_version()}
+    with open(os.path.join(cfg["work"], "results.json"), "w") as f:
+        json.dump(info, f, indent=1)
+    import model_card
+    model_card.write(os.path.join(out_dir, "MODEL_CARD.md"), info, args.config, ROOT)
+    log("wrote %s (sha256 %s)" % (onnx_path, digest))
+
+
+if __name__ == "__main__":
+    main()
