@@ -7,11 +7,13 @@
 //   octomap_exact        octomap::OcTree::insertPointCloud (discretize = false)
 //   octomap_discretized  the same with discretize = true (endpoint de-duplication; not exact)
 //   ours_hornung         SemanticMap::insertScan, OctoMap's model (exact: same keys and log-odds),
-//                        rays traversed in parallel into a mark grid (parallel_fusion = true)
-//   ours_hornung_serial  the same on the serial reference path (parallel_fusion = false)
+//                        rays traced in bundles into a bit grid, in parallel (the default path)
+//   ours_hornung_rays    the same with one traversal per ray (bundle_traversal = false)
+//   ours_hornung_serial  the serial reference path (parallel_fusion = false)
 //   ours_gaussian_k5     the axial Gaussian model (eqs. 6-7) with K = 5 class fusion
 // At the end it prints the parity of ours_hornung with octomap_exact (free / occupied / unknown
-// per workspace voxel), points/s, ms per scan, bytes per voxel, memory, and the lines
+// per workspace voxel), points/s, ms per scan, insertScan's phase times (FusionProfile of the best
+// iteration), bytes per voxel, memory, and the lines
 //   ratio fusion_vs_octomap <x>, ratio fusion_vs_octomap_discretized <x>,
 //   parity fusion_vs_octomap <fraction>.
 // `--quick` (or NBV_BENCH_QUICK=1) uses fewer poses and iterations (well under a minute).
@@ -35,6 +37,7 @@
 #include "loop/world.h"
 #include "map/log_odds.h"
 #include "map/semantic_map.h"
+#include "map/voxel_blocks.h"
 #include "render/renderer.h"
 #include "render/rig.h"
 
@@ -70,6 +73,11 @@ std::map<std::string, double>& bestSeconds() {
   return m;
 }
 
+// insertScan's phase times of each variant's best iteration.
+std::map<std::string, FusionProfile>& bestProfiles() {
+  static std::map<std::string, FusionProfile> m;
+  return m;
+}
 
 void prepare(bool quick) {
   Setup& s = setup();
@@ -131,9 +139,10 @@ InverseModel hornungOf(const octomap::OcTree& tree) {
   return m;
 }
 
-MapConfig mapConfig(int classes, bool parallel = true) {
+MapConfig mapConfig(int classes, bool parallel = true, bool bundles = true) {
   MapConfig c;
   c.parallel_fusion = parallel;
+  c.bundle_traversal = bundles;
   c.resolution = kResolution;
   for (int k = 0; k < classes; ++k) c.classes.names.push_back("class" + std::to_string(k));
   return c;
@@ -141,10 +150,12 @@ MapConfig mapConfig(int classes, bool parallel = true) {
 
 using Clock = std::chrono::steady_clock;
 
-void record(const std::string& name, Clock::time_point t0) {
+void record(const std::string& name, Clock::time_point t0, const FusionProfile* profile = nullptr) {
   const double s = std::chrono::duration<double>(Clock::now() - t0).count();
   auto [it, fresh] = bestSeconds().emplace(name, s);
-  if (!fresh) it->second = std::min(it->second, s);
+  if (!fresh && s >= it->second) return;
+  it->second = s;
+  if (profile) bestProfiles()[name] = *profile;
 }
 
 void insertOctomap(octomap::OcTree& tree, const std::vector<octomap::Pointcloud>& clouds,
@@ -200,17 +211,21 @@ std::unique_ptr<SensorModel> gaussianSensor() {
   return sensor;
 }
 
-void BM_Ours(benchmark::State& state, bool gaussian, bool parallel) {
+void BM_Ours(benchmark::State& state, bool gaussian, bool parallel, bool bundles) {
   const Setup& s = setup();
   const octomap::OcTree reference(kResolution);
   const auto sensor = gaussian ? gaussianSensor() : nullptr;
   const InverseModel model = gaussian ? sensor->inverseModel() : hornungOf(reference);
   for (auto _ : state) {
     const auto t0 = Clock::now();
-    SemanticMap map(mapConfig(gaussian ? kClasses : 0, parallel));
+    SemanticMap map(mapConfig(gaussian ? kClasses : 0, parallel, bundles));
     insertOurs(map, model, sensor.get());
     benchmark::DoNotOptimize(map.observedCount());
-    record(gaussian ? "ours_gaussian_k5" : parallel ? "ours_hornung" : "ours_hornung_serial", t0);
+    record(gaussian    ? "ours_gaussian_k5"
+           : !parallel ? "ours_hornung_serial"
+           : bundles   ? "ours_hornung"
+                       : "ours_hornung_rays",
+           t0, &map.fusionProfile());
   }
   state.counters["points_per_s"] =
       benchmark::Counter(double(s.points), benchmark::Counter::kIsIterationInvariantRate);
@@ -265,9 +280,22 @@ void report() {
   std::printf("\nscene %s: %zu scans (M3, 512x288), %zu points, %.0f points/scan\n",
               s.scene_path.c_str(), s.scans.size(), s.points, double(s.points) / scans);
   for (const char* n : {"octomap_exact", "octomap_discretized", "ours_hornung_serial",
-                        "ours_hornung", "ours_gaussian_k5"})
+                        "ours_hornung_rays", "ours_hornung", "ours_gaussian_k5"})
     std::printf("%-20s %8.2f ms/scan %8.2f Mpoints/s\n", n, 1e3 * get(n) / scans,
                 double(s.points) / get(n) / 1e6);
+  std::printf("phases, ms/scan: endpoints rays traverse free_update hit_update\n");
+  for (const auto& [name, f] : bestProfiles()) {
+    const double k = 1e3 / double(std::max<std::size_t>(f.scans, 1));
+    std::printf("%-20s %8.2f %6.2f %8.2f %11.2f %10.2f\n", name.c_str(), k * f.endpoints,
+                k * f.rays, k * f.traverse, k * f.free_update, k * f.hit_update);
+    if (f.bundles > 0)
+      std::printf(
+          "%-20s per scan: %.0f rays traced (%.0f fragile), %.0f bundles, %.0f tests, "
+          "%.0f exact ties\n",
+          "", double(f.rays_traced) / f.scans, double(f.rays_fragile) / f.scans,
+          double(f.bundles) / f.scans, double(f.bundle_tests) / f.scans,
+          double(f.exact_ties) / f.scans);
+  }
 
   octomap::OcTree tree(kResolution);
   std::vector<octomap::Pointcloud> clouds;
@@ -290,6 +318,22 @@ void report() {
               double(semantic.memoryBytes()) / semantic.observedCount());
   std::printf("memory octomap    %.1f MB for %zu nodes: %.1f B/leaf\n", tree.memoryUsage() / 1e6,
               tree.size(), double(tree.memoryUsage()) / tree.getNumLeafNodes());
+  // A fully mapped workspace: every 8^3 block overlapping it allocated (sizeof(VoxelBlock), plus K
+  // float planes with semantics, plus two hash slots of 12 B at load factor 1/2).
+  {
+    const KeyCoder& coder = map.coder();
+    const VoxelKey lo = coder.key(s.workspace.min), hi = coder.key(s.workspace.max);
+    double blocks = 1.0;
+    for (int a = 0; a < 3; ++a)
+      blocks *= double((hi.k[a] >> kBlockShift) - (lo.k[a] >> kBlockShift) + 1);
+    const double voxels = double(p.voxels);
+    for (int k : {0, kClasses}) {
+      const double bytes =
+          blocks * (double(sizeof(VoxelBlock)) + double(k) * kBlockVoxels * sizeof(float) + 24.0);
+      std::printf("memory fully mapped workspace (K=%d): %.1f MB for %.0f voxels: %.1f B/voxel\n",
+                  k, bytes / 1e6, voxels, bytes / voxels);
+    }
+  }
   std::printf("cost gaussian_k5 / hornung %.2f\n", get("ours_gaussian_k5") / get("ours_hornung"));
   std::printf("ratio fusion_vs_octomap %.2f\n", get("octomap_exact") / get("ours_hornung"));
   std::printf("ratio fusion_vs_octomap_discretized %.2f\n",
@@ -317,13 +361,16 @@ int main(int argc, char** argv) {
   benchmark::RegisterBenchmark("octomap_discretized", nbv::BM_Octomap, true)
       ->Iterations(iters)
       ->Unit(benchmark::kMillisecond);
-  benchmark::RegisterBenchmark("ours_hornung_serial", nbv::BM_Ours, false, false)
+  benchmark::RegisterBenchmark("ours_hornung_serial", nbv::BM_Ours, false, false, false)
       ->Iterations(iters)
       ->Unit(benchmark::kMillisecond);
-  benchmark::RegisterBenchmark("ours_hornung", nbv::BM_Ours, false, true)
+  benchmark::RegisterBenchmark("ours_hornung_rays", nbv::BM_Ours, false, true, false)
       ->Iterations(iters)
       ->Unit(benchmark::kMillisecond);
-  benchmark::RegisterBenchmark("ours_gaussian_k5", nbv::BM_Ours, true, true)
+  benchmark::RegisterBenchmark("ours_hornung", nbv::BM_Ours, false, true, true)
+      ->Iterations(iters)
+      ->Unit(benchmark::kMillisecond);
+  benchmark::RegisterBenchmark("ours_gaussian_k5", nbv::BM_Ours, true, true, true)
       ->Iterations(iters)
       ->Unit(benchmark::kMillisecond);
   benchmark::Initialize(&n, args.argv.data());

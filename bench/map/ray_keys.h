@@ -5,6 +5,7 @@
 #pragma once
 
 #include <Eigen/Core>
+#include <algorithm>
 #include <cmath>
 #include <cstdint>
 #include <limits>
@@ -12,6 +13,40 @@
 #include "map/voxel_key.h"
 
 namespace nbv {
+
+// The start of OctoMap's walk from origin to end (OcTreeBaseImpl::computeRayKeys): float direction
+// and length, and per axis the step, the time of the first plane crossing and the time between
+// crossings. Shared by the per-ray walk and the bundle traversal so both use the same arithmetic.
+struct RayStart {
+  float direction[3];
+  float length;
+  int step[3];
+  double t_max[3];
+  double t_delta[3];
+};
+
+inline void rayStart(const KeyCoder& coder, const Eigen::Vector3f& origin,
+                     const Eigen::Vector3f& end, const VoxelKey& key_origin, RayStart& r) {
+  float* direction = r.direction;
+  for (int i = 0; i < 3; ++i) direction[i] = end[i] - origin[i];
+  r.length = float(std::sqrt(double(direction[0] * direction[0] + direction[1] * direction[1] +
+                                    direction[2] * direction[2])));
+  for (int i = 0; i < 3; ++i) direction[i] /= r.length;
+
+  const double resolution = coder.resolution();
+  for (int i = 0; i < 3; ++i) {
+    r.step[i] = direction[i] > 0.0f ? 1 : (direction[i] < 0.0f ? -1 : 0);
+    if (r.step[i] != 0) {
+      double border = coder.centre(key_origin.k[i]);
+      border += float(r.step[i] * resolution * 0.5);
+      r.t_max[i] = (border - double(origin[i])) / double(direction[i]);
+      r.t_delta[i] = resolution / double(std::fabs(direction[i]));
+    } else {
+      r.t_max[i] = std::numeric_limits<double>::max();
+      r.t_delta[i] = std::numeric_limits<double>::max();
+    }
+  }
+}
 
 // Calls visit(key) for every voxel from the origin's voxel to the end's, excluding the end voxel,
 // in order; visit returns false to stop early. Returns false (visiting nothing) when origin or end
@@ -25,28 +60,13 @@ bool forEachRayKey(const KeyCoder& coder, const Eigen::Vector3f& origin, const E
   if (key_origin == key_end) return true;
   if (!visit(key_origin)) return true;
 
-  float direction[3] = {end[0] - origin[0], end[1] - origin[1], end[2] - origin[2]};
-  const float length = float(std::sqrt(double(
-      direction[0] * direction[0] + direction[1] * direction[1] + direction[2] * direction[2])));
-  for (float& d : direction) d /= length;
-
-  const double resolution = coder.resolution();
-  int step[3];
-  double t_max[3];
-  double t_delta[3];
+  RayStart r;
+  rayStart(coder, origin, end, key_origin, r);
+  const float length = r.length;
+  const int* step = r.step;
+  double* t_max = r.t_max;
+  const double* t_delta = r.t_delta;
   VoxelKey current = key_origin;
-  for (int i = 0; i < 3; ++i) {
-    step[i] = direction[i] > 0.0f ? 1 : (direction[i] < 0.0f ? -1 : 0);
-    if (step[i] != 0) {
-      double border = coder.centre(current.k[i]);
-      border += float(step[i] * resolution * 0.5);
-      t_max[i] = (border - double(origin[i])) / double(direction[i]);
-      t_delta[i] = resolution / double(std::fabs(direction[i]));
-    } else {
-      t_max[i] = std::numeric_limits<double>::max();
-      t_delta[i] = std::numeric_limits<double>::max();
-    }
-  }
 
   // A ray inside the key space crosses at most 3 * 2^16 voxels; the cap only guards against
   // non-finite input looping forever.

@@ -9,9 +9,21 @@
 //   A negative max_range means no limit (OctoMap's convention).
 // - Points and origin are used as floats, as OctoMap's point3d, so keys and ranges agree bit for
 // bit.
+// - Three paths compute the voxels the rays cross, all exact (the identical map, and OctoMap's
+//   insertPointCloud voxel for voxel; no approximation anywhere, tested in map_fusion_parity_test
+//   and map_octomap_parity_test):
+//   * parallel_fusion && bundle_traversal (default): rays are traced in bundles of nearly equal
+//     direction into a bit grid around the sensor (bundle_traversal.h: one test decides a voxel
+//     for a whole bundle, ties are settled with OctoMap's own arithmetic, and rays whose end point
+//     lies within 0.1 mm of a voxel face or with a zero direction component take OctoMap's walk);
+//     the endpoint pass runs alongside on another thread; the grid is merged block by block.
+//   * parallel_fusion, !bundle_traversal: one OctoMap walk per ray, in parallel, into the grid.
+//   * !parallel_fusion: the serial reference, one walk per ray straight into the map.
+//   A scan with max_range < 0 (no limit) always takes the serial path (the grid needs a reach).
 // - Endpoint voxels fuse the mean class distribution of their rays once per scan: pixels landing in
 //   one voxel in one scan are not independent observations (they share the view and the
 //   segmenter's receptive field), and one update per voxel per scan mirrors the occupancy update.
+//   Sums run in ray order on every path, so even non-constant hit log-odds round the same.
 // - Semantic clamping is relative to the largest class entry: after each update every entry is
 //   raised to at least (max - semantic_clamp), then all are re-expressed against the pivot (pivot
 //   entry 0). Clamping each entry to +/- c against the pivot instead would tie classes that both
@@ -25,9 +37,13 @@
 #include "map/semantic_map.h"
 
 #include <octomap/ColorOcTree.h>
+#include <tbb/blocked_range.h>
+#include <tbb/parallel_for.h>
+#include <tbb/parallel_invoke.h>
 
 #include <algorithm>
 #include <bit>
+#include <chrono>
 #include <cmath>
 #include <cstring>
 #include <fstream>
@@ -36,6 +52,7 @@
 #include <sstream>
 #include <stdexcept>
 
+#include "map/bundle_traversal.h"
 #include "map/log_odds.h"
 #include "map/ray_keys.h"
 #include "map/ray_marks.h"
@@ -77,10 +94,12 @@ struct SemanticMap::Storage {
   std::vector<Endpoint> endpoints;
   std::vector<double> hit_sum;
   std::vector<std::uint32_t> hit_count;
-  std::vector<double> prob_sum;  // endpoints.size() × K
-  std::vector<std::uint8_t> in_range;
+  std::vector<double> prob_sum;       // endpoints.size() × K
   std::vector<Eigen::Vector3f> ends;  // where each ray's free part ends
+  std::vector<std::uint8_t> in_range;
   MarkGrid grid;
+  BundleScratch bundles;
+  FusionProfile profile;
 
   void update(VoxelBlock& block, int index, float delta, const InverseModel& model) {
     float& l = block.log_odds[index];
@@ -166,6 +185,10 @@ void SemanticMap::insertScan(const ScanInput& scan, const InverseModel& model) {
                                 "' has clamping bounds that do not contain log-odds 0");
 
   Storage& st = *storage_;
+  using Clock = std::chrono::steady_clock;
+  auto seconds = [](Clock::time_point a, Clock::time_point b) {
+    return std::chrono::duration<double>(b - a).count();
+  };
   // Stamps start at 0, so scan ids start at 1 (wraps after 2^32 scans; irrelevant in practice).
   const std::uint32_t scan_id = std::uint32_t(revision_ + 1);
   const Eigen::Vector3f origin = scan.origin.cast<float>();
@@ -175,60 +198,21 @@ void SemanticMap::insertScan(const ScanInput& scan, const InverseModel& model) {
   st.hit_sum.clear();
   st.hit_count.clear();
   st.prob_sum.clear();
-  st.in_range.assign(n, 0);
-
-  // Pass 1: endpoint voxels of in-range rays, with their accumulated hit and class updates.
-  // Stamping them first lets pass 2 tell free from occupied voxels without a key set.
-  for (std::size_t i = 0; i < n; ++i) {
-    const Eigen::Vector3f& p = scan.endpoints[i];
-    const float dx = p[0] - origin[0], dy = p[1] - origin[1], dz = p[2] - origin[2];
-    const double range = std::sqrt(double(dx * dx + dy * dy + dz * dz));
-    if (!(max_range < 0.0 || range <= max_range)) continue;
-    st.in_range[i] = 1;
-    VoxelKey key;
-    if (!coder_.key(p.cast<double>(), key)) continue;
-    VoxelBlock& block = st.blocks.findOrCreate(key);
-    const int index = VoxelBlock::index(key);
-    if (block.stamp[index] != scan_id) {
-      block.stamp[index] = scan_id;
-      block.slot[index] = std::uint32_t(st.endpoints.size());
-      st.endpoints.push_back({&block, index});
-      st.hit_sum.push_back(0.0);
-      st.hit_count.push_back(0);
-      if (semantic) st.prob_sum.resize(st.prob_sum.size() + num_classes, 0.0);
-    }
-    const std::uint32_t slot = block.slot[index];
-    st.hit_sum[slot] += scan.hit_log_odds[i];
-    ++st.hit_count[slot];
-    if (semantic)
-      for (int k = 0; k < num_classes; ++k)
-        st.prob_sum[std::size_t(slot) * num_classes + k] +=
-            scan.class_probs[i * num_classes + std::size_t(k)];
-  }
-
-  // Pass 2: free space. A voxel not stamped in this scan is neither an endpoint nor freed yet.
-  std::uint64_t cached_code = ~std::uint64_t(0);
-  VoxelBlock* cached = nullptr;
-  auto free_voxel = [&](const VoxelKey& key) {
-    const std::uint64_t code = blockCode(key);
-    if (code != cached_code) {
-      cached = &st.blocks.findOrCreate(key);
-      cached_code = code;
-    }
-    const int index = VoxelBlock::index(key);
-    if (cached->stamp[index] != scan_id) {
-      cached->stamp[index] = scan_id;
-      st.update(*cached, index, model.miss_log_odds, model);
-    }
-    return true;
-  };
   st.ends.resize(n);
-  for (std::size_t i = 0; i < n; ++i) {
-    const Eigen::Vector3f& p = scan.endpoints[i];
-    if (st.in_range[i]) {
-      st.ends[i] = p;
-    } else {
-      // OctoMap: direction = (p - origin).normalized(); end = origin + direction * float(maxrange).
+
+  // Where each ray's free part ends: its end point, or OctoMap's cut point when it is farther than
+  // max_range (direction = (p - origin).normalized(); end = origin + direction * float(maxrange)).
+  st.in_range.resize(n);
+  auto cut_rays = [&](std::size_t first, std::size_t last) {
+    for (std::size_t i = first; i < last; ++i) {
+      const Eigen::Vector3f& p = scan.endpoints[i];
+      const float dx = p[0] - origin[0], dy = p[1] - origin[1], dz = p[2] - origin[2];
+      const double range = std::sqrt(double(dx * dx + dy * dy + dz * dz));
+      st.in_range[i] = max_range < 0.0 || range <= max_range;
+      if (st.in_range[i]) {
+        st.ends[i] = p;
+        continue;
+      }
       Eigen::Vector3f d = p - origin;
       const double len = std::sqrt(double(d[0] * d[0] + d[1] * d[1] + d[2] * d[2]));
       if (len > 0) d /= float(len);
@@ -236,41 +220,133 @@ void SemanticMap::insertScan(const ScanInput& scan, const InverseModel& model) {
       st.ends[i] =
           Eigen::Vector3f(origin[0] + d[0] * r, origin[1] + d[1] * r, origin[2] + d[2] * r);
     }
-  }
-  // Every ray ends within max_range of the origin (in range, or cut there), so the mark grid
-  // covers them all.
-  if (config_.parallel_fusion && max_range >= 0.0 &&
-      markRays(coder_, origin, st.ends, max_range, st.grid)) {
+  };
+  const bool fast = config_.parallel_fusion && max_range >= 0.0;
+  if (fast)
+    tbb::parallel_for(
+        tbb::blocked_range<std::size_t>(0, n, 8192),
+        [&](const tbb::blocked_range<std::size_t>& r) { cut_rays(r.begin(), r.end()); });
+  else
+    cut_rays(0, n);
+
+  // Pass 1: endpoint voxels of in-range rays, with their accumulated hit and class updates, in ray
+  // order (so sums round the same on every path). Stamping endpoints first lets pass 2 tell free
+  // from occupied voxels without a key set. Neighbouring pixels mostly share a voxel, so the last
+  // key's slot and the last block are cached.
+  auto endpoint_pass = [&] {
+    const Clock::time_point t0 = Clock::now();
+    VoxelKey last_key;
+    std::uint32_t last_slot = ~std::uint32_t(0);
+    std::uint64_t code_seen = ~std::uint64_t(0);
+    VoxelBlock* block = nullptr;
+    for (std::size_t i = 0; i < n; ++i) {
+      if (!st.in_range[i]) continue;
+      VoxelKey key;
+      if (!coder_.key(scan.endpoints[i].cast<double>(), key)) continue;
+      std::uint32_t slot;
+      if (last_slot != ~std::uint32_t(0) && key == last_key) {
+        slot = last_slot;
+      } else {
+        const std::uint64_t code = blockCode(key);
+        if (code != code_seen) {
+          block = &st.blocks.findOrCreate(key);
+          code_seen = code;
+        }
+        const int index = VoxelBlock::index(key);
+        if (block->stamp[index] != scan_id) {
+          block->stamp[index] = scan_id;
+          block->slot[index] = std::uint32_t(st.endpoints.size());
+          st.endpoints.push_back({block, index});
+          st.hit_sum.push_back(0.0);
+          st.hit_count.push_back(0);
+          if (semantic) st.prob_sum.resize(st.prob_sum.size() + num_classes, 0.0);
+        }
+        slot = block->slot[index];
+        last_key = key;
+        last_slot = slot;
+      }
+      st.hit_sum[slot] += scan.hit_log_odds[i];
+      ++st.hit_count[slot];
+      if (semantic)
+        for (int k = 0; k < num_classes; ++k)
+          st.prob_sum[std::size_t(slot) * num_classes + k] +=
+              scan.class_probs[i * num_classes + std::size_t(k)];
+    }
+    st.profile.endpoints += seconds(t0, Clock::now());
+  };
+
+  // Pass 2: the voxels the rays cross. Every ray ends within max_range of the origin (in range, or
+  // cut there), so the mark grid covers them all. Marking touches only the grid, so on the fast
+  // path it runs alongside pass 1, which touches only the map.
+  bool marked = false;
+  auto mark_pass = [&] {
+    const Clock::time_point t0 = Clock::now();
+    if (config_.bundle_traversal) {
+      const BundleStats before = st.bundles.stats;
+      marked = markRayBundles(coder_, origin, st.ends, max_range, st.grid, st.bundles);
+      const BundleStats& after = st.bundles.stats;
+      st.profile.rays += after.prepare_seconds - before.prepare_seconds;
+      st.profile.traverse += after.walk_seconds - before.walk_seconds;
+      st.profile.rays_traced += after.rays - before.rays;
+      st.profile.rays_fragile += after.fragile - before.fragile;
+      st.profile.bundles += after.bundles - before.bundles;
+      st.profile.bundle_tests += after.tests - before.tests;
+      st.profile.exact_ties += after.exact - before.exact;
+    } else {
+      marked = markRays(coder_, origin, st.ends, max_range, st.grid);
+      st.profile.traverse += seconds(t0, Clock::now());
+    }
+  };
+  if (fast)
+    tbb::parallel_invoke(endpoint_pass, mark_pass);
+  else
+    endpoint_pass();
+
+  // Free updates: every marked voxel not stamped in this scan (neither an endpoint nor freed yet).
+  const Clock::time_point t_marked = Clock::now();
+  if (marked) {
     // Merge block by block in a fixed order: the map (and its block order) does not depend on
     // the thread count.
     const MarkGrid& g = st.grid;
-    const int side = g.side;
-    for (int bz = 0; bz < side; bz += kBlockSide)
-      for (int by = 0; by < side; by += kBlockSide)
-        for (int bx = 0; bx < side; bx += kBlockSide) {
-          VoxelBlock* block = nullptr;
-          for (int z = bz; z < bz + kBlockSide; ++z)
-            for (int y = by; y < by + kBlockSide; ++y) {
-              const std::uint8_t* row =
-                  &g.marks[std::size_t(bx) + std::size_t(side) * (y + std::size_t(side) * z)];
-              for (int x = 0; x < kBlockSide; ++x) {
-                if (!row[x]) continue;
-                VoxelKey key;
-                key.k[0] = std::uint16_t(g.lo[0] + bx + x);
-                key.k[1] = std::uint16_t(g.lo[1] + y);
-                key.k[2] = std::uint16_t(g.lo[2] + z);
-                if (!block) block = &st.blocks.findOrCreate(key);
-                const int index = VoxelBlock::index(key);
-                if (block->stamp[index] != scan_id) {
-                  block->stamp[index] = scan_id;
-                  st.update(*block, index, model.miss_log_odds, model);
-                }
-              }
-            }
+    const std::size_t blocks = g.words.size() / MarkGrid::kWordsPerBlock;
+    for (std::size_t b = 0; b < blocks; ++b) {
+      const std::uint64_t* w = &g.words[b * MarkGrid::kWordsPerBlock];
+      std::uint64_t any = 0;
+      for (int z = 0; z < MarkGrid::kWordsPerBlock; ++z) any |= w[z];
+      if (!any) continue;
+      VoxelBlock& block = st.blocks.findOrCreate(g.blockOrigin(b));
+      for (int z = 0; z < MarkGrid::kWordsPerBlock; ++z)
+        for (std::uint64_t m = w[z]; m; m &= m - 1) {
+          // Grid words are block rows z, bits x + 8 y: the voxel's index in the map block.
+          const int index = std::countr_zero(m) | (z << (2 * kBlockShift));
+          if (block.stamp[index] != scan_id) {
+            block.stamp[index] = scan_id;
+            st.update(block, index, model.miss_log_odds, model);
+          }
         }
+    }
   } else {
+    // Serial reference path (or a fast-path grid that could not hold the scan): OctoMap's walk per
+    // ray, straight into the map.
+    std::uint64_t cached_code = ~std::uint64_t(0);
+    VoxelBlock* cached = nullptr;
+    auto free_voxel = [&](const VoxelKey& key) {
+      const std::uint64_t code = blockCode(key);
+      if (code != cached_code) {
+        cached = &st.blocks.findOrCreate(key);
+        cached_code = code;
+      }
+      const int index = VoxelBlock::index(key);
+      if (cached->stamp[index] != scan_id) {
+        cached->stamp[index] = scan_id;
+        st.update(*cached, index, model.miss_log_odds, model);
+      }
+      return true;
+    };
     for (std::size_t i = 0; i < n; ++i) forEachRayKey(coder_, origin, st.ends[i], free_voxel);
   }
+  const Clock::time_point t_free = Clock::now();
+  st.profile.free_update += seconds(t_marked, t_free);
 
   // Pass 3: endpoint updates. Sums of identical values divided by their count are exact in
   // double, so a constant hit log-odds reaches the voxel unchanged (parity with OctoMap).
@@ -309,8 +385,12 @@ void SemanticMap::insertScan(const ScanInput& scan, const InverseModel& model) {
     }
     block.flags[index] |= kSemanticFlag;
   }
+  st.profile.hit_update += seconds(t_free, Clock::now());
+  ++st.profile.scans;
   ++revision_;
 }
+
+const FusionProfile& SemanticMap::fusionProfile() const { return storage_->profile; }
 
 VoxelState SemanticMap::state(const VoxelKey& key) const {
   const VoxelBlock* block = storage_->blocks.find(key);

@@ -27,9 +27,25 @@ struct MapConfig {
   // to the least likely class is at most e^semantic_clamp); entries against the pivot stay in
   // [-semantic_clamp, semantic_clamp].
   float semantic_clamp = 10.0f;
-  // Free-space pass of insertScan: true traverses the rays in parallel into a dense mark grid and
-  // merges block by block (exact: the identical map); false is the serial reference path.
+  // Free-space pass of insertScan: true marks the voxels the rays cross in a dense bit grid, in
+  // parallel, and merges block by block; false is the serial reference path (one OctoMap walk per
+  // ray, straight into the map). Both give the identical map.
   bool parallel_fusion = true;
+  // With parallel_fusion: true traces rays in bundles of nearly equal direction
+  // (bundle_traversal.h, exact); false walks every ray on its own (for comparison).
+  bool bundle_traversal = true;
+};
+
+// Wall-clock seconds insertScan spent in its phases since the map was made, and traversal counts
+// (bundle path only), for benchmarks and profiling.
+struct FusionProfile {
+  std::size_t scans = 0;
+  double endpoints = 0.0;    // end keys, hit and class sums per endpoint voxel, cut points
+  double rays = 0.0;         // bundle path: per-ray start values and the sort into direction tiles
+  double traverse = 0.0;     // marking the voxels the rays cross
+  double free_update = 0.0;  // miss updates (serial path: includes its traversal)
+  double hit_update = 0.0;   // hit and class updates of the endpoint voxels
+  std::size_t rays_traced = 0, rays_fragile = 0, bundles = 0, bundle_tests = 0, exact_ties = 0;
 };
 
 // One camera's measurement, in the world frame.
@@ -84,6 +100,7 @@ class SemanticMap {
 
   std::size_t observedCount() const;
   std::uint64_t revision() const { return revision_; }
+  const FusionProfile& fusionProfile() const;
 
   // Counts and entropies over every voxel whose centre lies inside the bounds.
   MapCounts counts(const Bounds& bounds) const;

@@ -1,0 +1,76 @@
+// The union of a scan's OctoMap ray traversals, computed per bundle of rays with nearly the same
+// direction instead of one walk per ray, and still exact: the marked set equals the union of
+// forEachRayKey() over all rays, voxel for voxel (tested against it on rendered and adversarial
+// scans).
+//
+// Why it is exact. OctoMap's walk (ray_keys.h) from origin o along the float direction d crosses
+// the planes of axis i at the times T_i(0) = (border_i - o_i) / d_i, T_i(k+1) = T_i(k) + td_i with
+// td_i = res / |d_i|, all in double; each step takes the smallest pending time, ties going to the
+// higher axis. So the walk is a merge of three sorted sequences, and a voxel that lies n_i planes
+// away from the origin's voxel on each axis (in the ray's step direction) is visited iff every
+// "entry" event (i, T_i(n_i - 1)) comes before every "exit" event (j, T_j(n_j)), i != j, and its
+// exit time min_j T_j(n_j) is at most the ray length (the walk stops once it has walked farther).
+// The last rule replaces OctoMap's stop at the end voxel for rays whose end point is more than
+// kFaceMargin from every face of its voxel: then the line is deep inside the end voxel at the ray
+// length, so every voxel before it exits earlier and every voxel after it later. Rays closer to a
+// face, with a zero direction component, or not finite take OctoMap's walk itself ("fragile").
+//
+// Why it is fast. T_i(k) only grows when |d_i| shrinks (IEEE rounding is monotone), so for a
+// bundle the smallest and largest |d_i| bound every member's times; with closed-form bounds of the
+// k-fold sum (t0 + k td, widened by its worst-case rounding) a bundle decides "all members visit
+// this voxel" or "none does" in a few multiplies. A bundle walks its voxels breadth first from the
+// origin's voxel, one test per candidate (the next voxel on each axis); undecided voxels go to the
+// halves of the bundle, down to single rays, and only a tie closer than the rounding bound is
+// settled by the exact k-fold sum. Bundles are rays sorted into direction tiles (octant and
+// gnomonic coordinates), so a bundle's voxels form a thin tube and the scan costs about the sum
+// of the tubes, not the sum of the rays' lengths (the rays of one camera overlap ~400-fold in the
+// shipyard's scans). Bundles run in parallel; marks are idempotent, so the result does not depend
+// on the thread count.
+#pragma once
+
+#include <Eigen/Core>
+#include <cstdint>
+#include <span>
+#include <vector>
+
+#include "map/ray_marks.h"
+#include "map/voxel_key.h"
+
+namespace nbv {
+
+struct BundleStats {
+  std::size_t rays = 0;     // rays that leave the origin's voxel
+  std::size_t fragile = 0;  // of them, walked one by one with OctoMap's traversal
+  std::size_t bundles = 0;
+  std::size_t tests = 0;         // bundle and ray decisions
+  std::size_t exact = 0;         // ties settled with the exact k-fold sum
+  double prepare_seconds = 0.0;  // per-ray set-up and the sort into tiles
+  double walk_seconds = 0.0;     // the bundle walks
+};
+
+// Per-map scratch kept between scans, so a scan allocates nothing once warmed up.
+struct BundleScratch {
+  struct Ray {
+    double t0[3];
+    double td[3];
+    double length;
+  };
+  std::vector<Ray> unsorted;        // per input ray
+  std::vector<const Ray*> rays;     // the bundled ones, sorted by tile
+  std::vector<std::uint32_t> tile;  // per input ray; kNoTile when not bundled
+  std::vector<std::uint32_t> tile_start;
+  std::vector<std::uint32_t> fragile;
+  std::vector<std::uint32_t> bundle_start;  // bundle b = rays[bundle_start[b], bundle_start[b+1])
+  std::vector<std::uint8_t> bundle_octant;
+  BundleStats stats;
+};
+
+// Resets `grid` around `origin` for rays of length up to `reach` (MarkGrid::reset) and marks the
+// union of the voxels OctoMap's traversal crosses on each ray origin -> ends[i] (end voxels
+// excluded). Returns false when the grid would leave the key space or a ray leaves it; the caller
+// then uses the serial path.
+bool markRayBundles(const KeyCoder& coder, const Eigen::Vector3f& origin,
+                    std::span<const Eigen::Vector3f> ends, double reach, MarkGrid& grid,
+                    BundleScratch& scratch);
+
+}  // namespace nbv

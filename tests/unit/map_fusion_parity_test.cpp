@@ -1,0 +1,249 @@
+// The bundle traversal (bundle_traversal.h) marks exactly the union of OctoMap's per-ray walks, and
+// SemanticMap's fast path gives OctoMap's insertPointCloud map voxel for voxel: on camera-like fans
+// of rays (where bundles form), on rays exactly along axes and exact diagonals (walk ties), through
+// voxel corners, with end points on faces and beyond max range, from an origin on a voxel boundary
+// and corner; and the marks do not depend on the thread count.
+#include <gtest/gtest.h>
+#include <octomap/OcTree.h>
+#include <tbb/global_control.h>
+
+#include <cmath>
+#include <set>
+#include <vector>
+
+#include "map/bundle_traversal.h"
+#include "map/log_odds.h"
+#include "map/ray_keys.h"
+#include "map/semantic_map.h"
+
+namespace nbv {
+namespace {
+
+constexpr double kRes = 0.4;
+
+// A pinhole-like fan: w x h rays in image order from `origin`, yaw `yaw`, hitting the inside of
+// the box [-6.1, 9.05] x [-5.13, 7.07] x [-2.06, 4.11] (walls off the voxel faces; so neighbouring
+// rays have neighbouring directions and end points, like a rendered depth image), optionally
+// perturbed per ray.
+std::vector<Eigen::Vector3f> fan(const Eigen::Vector3f& origin, double yaw, int w, int h,
+                                 Rng* jitter = nullptr) {
+  const Eigen::Vector3d lo(-6.1, -5.13, -2.06), hi(9.05, 7.07, 4.11);
+  std::vector<Eigen::Vector3f> points;
+  for (int y = 0; y < h; ++y)
+    for (int x = 0; x < w; ++x) {
+      const double u = (x + 0.5) / w - 0.5, v = (y + 0.5) / h - 0.5;
+      Eigen::Vector3d d(1.0, 1.4 * u, -0.9 * v);
+      d = Eigen::Vector3d(std::cos(yaw) * d[0] - std::sin(yaw) * d[1],
+                          std::sin(yaw) * d[0] + std::cos(yaw) * d[1], d[2])
+              .normalized();
+      double t = 1e30;
+      for (int a = 0; a < 3; ++a) {
+        if (d[a] > 0) t = std::min(t, (hi[a] - origin[a]) / d[a]);
+        if (d[a] < 0) t = std::min(t, (lo[a] - origin[a]) / d[a]);
+      }
+      if (jitter) t *= jitter->uniform(0.6, 1.0);
+      points.push_back((origin.cast<double>() + t * d).cast<float>());
+    }
+  return points;
+}
+
+// Rays built to hit the walk's special cases: along axes, exact diagonals (equal plane times on two
+// or three axes), end points on faces, edges and corners, end in the origin's voxel, far beyond
+// the max range, and outside the key space.
+std::vector<Eigen::Vector3f> adversarial(const Eigen::Vector3f& o, Rng& rng) {
+  std::vector<Eigen::Vector3f> p;
+  for (int a = 0; a < 3; ++a)
+    for (float s : {-1.0f, 1.0f}) {
+      Eigen::Vector3f e = o;
+      e[a] += s * 3.3f;
+      p.push_back(e);
+      e[a] = o[a] + s * 2.0f;  // a multiple of the resolution away: on a face if o is
+      p.push_back(e);
+    }
+  for (int i = 0; i < 400; ++i) {
+    const float s = float(0.3 + 0.05 * i), w = float(rng.uniform(-4.0, 4.0));
+    p.emplace_back(o[0] + s, o[1] + s, o[2] + w);     // ties between x and y
+    p.emplace_back(o[0] - s, o[1] + w, o[2] - s);     // ties between x and z
+    p.emplace_back(o[0] + s, o[1] + s, o[2] + s);     // triple ties
+    p.emplace_back(o[0] + w, o[1] + 0.0f, o[2] - s);  // zero y component
+    p.emplace_back(float(0.4 * std::round((o[0] + w) / 0.4)), o[1] + s,
+                   float(0.4 * std::round((o[2] + s) / 0.4)));  // end on an edge
+  }
+  p.emplace_back(o[0] + 0.01f, o[1], o[2]);                // ends in the origin's voxel
+  p.emplace_back(o[0] + 40.0f, o[1] + 3.0f, o[2] - 1.0f);  // far beyond max range
+  p.emplace_back(o[0] + 30000.0f, o[1], o[2]);             // outside the key space
+  return p;
+}
+
+std::set<std::uint64_t> referenceUnion(const KeyCoder& coder, const Eigen::Vector3f& origin,
+                                       const std::vector<Eigen::Vector3f>& ends) {
+  std::set<std::uint64_t> keys;
+  for (const auto& e : ends)
+    forEachRayKey(coder, origin, e, [&](const VoxelKey& k) {
+      keys.insert(k.packed());
+      return true;
+    });
+  return keys;
+}
+
+std::set<std::uint64_t> marked(const MarkGrid& grid) {
+  std::set<std::uint64_t> keys;
+  const std::size_t blocks = grid.words.size() / MarkGrid::kWordsPerBlock;
+  for (std::size_t b = 0; b < blocks; ++b) {
+    const VoxelKey base = grid.blockOrigin(b);
+    for (int z = 0; z < MarkGrid::kWordsPerBlock; ++z)
+      for (std::uint64_t m = grid.words[b * MarkGrid::kWordsPerBlock + z]; m; m &= m - 1) {
+        const int bit = std::countr_zero(m);
+        VoxelKey k;
+        k.k[0] = std::uint16_t(base.k[0] + (bit & 7));
+        k.k[1] = std::uint16_t(base.k[1] + (bit >> 3));
+        k.k[2] = std::uint16_t(base.k[2] + z);
+        keys.insert(k.packed());
+      }
+  }
+  return keys;
+}
+
+// Cuts rays at `reach` like insertScan does, so every end lies inside the mark grid.
+std::vector<Eigen::Vector3f> cut(const Eigen::Vector3f& o, std::vector<Eigen::Vector3f> ends,
+                                 float reach) {
+  for (auto& e : ends) {
+    const Eigen::Vector3f d = e - o;
+    if (d.norm() > reach && d.norm() < 1000.0f) e = o + d.normalized() * reach;
+  }
+  return ends;
+}
+
+TEST(FusionParity, BundlesMarkTheUnionOfOctomapWalksOnFans) {
+  const KeyCoder coder(kRes);
+  Rng rng(5);
+  const std::vector<Eigen::Vector3f> origins{
+      {0.13f, 0.37f, 1.05f}, {0.4f, 0.8f, 1.2f}, {0.0f, 0.0f, 0.0f}, {2.61f, -1.9f, 0.77f}};
+  std::size_t bundles = 0;
+  for (std::size_t i = 0; i < origins.size(); ++i) {
+    const Eigen::Vector3f& o = origins[i];
+    for (bool jittered : {false, true}) {
+      const auto ends = cut(o, fan(o, 0.9 * double(i), 160, 90, jittered ? &rng : nullptr), 9.0f);
+      MarkGrid grid;
+      BundleScratch scratch;
+      ASSERT_TRUE(markRayBundles(coder, o, ends, 9.0, grid, scratch));
+      const auto reference = referenceUnion(coder, o, ends);
+      ASSERT_GT(reference.size(), 500u);
+      EXPECT_EQ(marked(grid), reference) << "origin " << i << (jittered ? " jittered" : "");
+      bundles += scratch.stats.bundles;
+      EXPECT_LT(scratch.stats.fragile, ends.size() / 10);
+    }
+  }
+  EXPECT_GT(bundles, 100u);
+}
+
+TEST(FusionParity, BundlesMatchOnTiesAxesFacesAndCorners) {
+  const KeyCoder coder(kRes);
+  Rng rng(9);
+  std::size_t exact = 0;
+  // Generic, on a voxel face in z, on a voxel corner, and at a voxel centre.
+  const std::vector<Eigen::Vector3f> origins{
+      {0.13f, 0.37f, 1.05f}, {0.13f, 0.37f, 1.2f}, {0.4f, 0.8f, 1.2f}, {0.2f, 0.2f, 0.2f}};
+  for (const Eigen::Vector3f& o : origins) {
+    const auto ends = cut(o, adversarial(o, rng), 12.0f);
+    MarkGrid grid;
+    BundleScratch scratch;
+    ASSERT_TRUE(markRayBundles(coder, o, ends, 12.0, grid, scratch));
+    EXPECT_EQ(marked(grid), referenceUnion(coder, o, ends)) << o.transpose();
+    exact += scratch.stats.exact;
+  }
+  // The diagonals tie exactly: some decisions needed the walk's own sums.
+  EXPECT_GT(exact, 0u);
+}
+
+TEST(FusionParity, MarksDoNotDependOnTheThreadCount) {
+  const KeyCoder coder(kRes);
+  Rng rng(13);
+  const Eigen::Vector3f o(0.13f, 0.37f, 1.05f);
+  auto ends = cut(o, fan(o, 0.3, 200, 120, &rng), 9.0f);
+  const auto extra = cut(o, adversarial(o, rng), 9.0f);
+  ends.insert(ends.end(), extra.begin(), extra.end());
+  MarkGrid two, one;
+  BundleScratch s2, s1;
+  ASSERT_TRUE(markRayBundles(coder, o, ends, 9.0, two, s2));
+  {
+    tbb::global_control single(tbb::global_control::max_allowed_parallelism, 1);
+    ASSERT_TRUE(markRayBundles(coder, o, ends, 9.0, one, s1));
+  }
+  EXPECT_EQ(two.words, one.words);
+  EXPECT_EQ(two.lo[0], one.lo[0]);
+}
+
+// OctoMap's map and ours on the same scans, every path: the same log-odds for every voxel either
+// knows (OctoMap leaves expanded), and the same number of voxels.
+void expectSameAsOctomap(const std::vector<Eigen::Vector3f>& origins,
+                         const std::vector<std::vector<Eigen::Vector3f>>& scans, double max_range) {
+  octomap::OcTree tree(kRes);
+  InverseModel model;
+  model.name = "hornung";
+  model.miss_log_odds = tree.getProbMissLog();
+  model.clamp_min_log_odds = tree.getClampingThresMinLog();
+  model.clamp_max_log_odds = tree.getClampingThresMaxLog();
+  for (std::size_t i = 0; i < scans.size(); ++i) {
+    octomap::Pointcloud cloud;
+    for (const auto& p : scans[i]) cloud.push_back(p[0], p[1], p[2]);
+    const Eigen::Vector3f& o = origins[i];
+    tree.insertPointCloud(cloud, octomap::point3d(o[0], o[1], o[2]), max_range, false, false);
+  }
+  for (int path = 0; path < 3; ++path) {
+    MapConfig config;
+    config.parallel_fusion = path > 0;
+    config.bundle_traversal = path == 2;
+    SemanticMap map(config);
+    for (std::size_t i = 0; i < scans.size(); ++i) {
+      std::vector<float> hits(scans[i].size(), tree.getProbHitLog());
+      ScanInput scan;
+      scan.origin = origins[i].cast<double>();
+      scan.endpoints = scans[i];
+      scan.hit_log_odds = hits;
+      scan.max_range = max_range;
+      map.insertScan(scan, model);
+    }
+    std::size_t voxels = 0;
+    for (auto it = tree.begin_leafs(); it != tree.end_leafs(); ++it) {
+      const unsigned size = 1u << (16 - it.getDepth());
+      const octomap::OcTreeKey base = it.getIndexKey();
+      for (unsigned x = 0; x < size; ++x)
+        for (unsigned y = 0; y < size; ++y)
+          for (unsigned z = 0; z < size; ++z) {
+            VoxelKey k;
+            k.k[0] = std::uint16_t(base[0] + x);
+            k.k[1] = std::uint16_t(base[1] + y);
+            k.k[2] = std::uint16_t(base[2] + z);
+            ASSERT_TRUE(map.state(k).observed) << "path " << path;
+            ASSERT_EQ(map.occupancyLogOdds(k), it->getLogOdds()) << "path " << path;
+            ++voxels;
+          }
+    }
+    EXPECT_EQ(voxels, map.observedCount()) << "path " << path;
+    EXPECT_GT(voxels, 1000u);
+  }
+}
+
+TEST(FusionParity, FastPathEqualsInsertPointCloudOnFans) {
+  Rng rng(21);
+  std::vector<Eigen::Vector3f> origins{
+      {0.13f, 0.37f, 1.05f}, {0.4f, 0.8f, 1.2f}, {2.61f, -1.9f, 0.77f}, {0.13f, 0.37f, 1.05f}};
+  std::vector<std::vector<Eigen::Vector3f>> scans;
+  for (std::size_t i = 0; i < origins.size(); ++i)
+    scans.push_back(fan(origins[i], 1.1 * double(i), 120, 70, i % 2 ? &rng : nullptr));
+  // Max range 7: the far walls (up to ~13 m) are cut.
+  expectSameAsOctomap(origins, scans, 7.0);
+}
+
+TEST(FusionParity, FastPathEqualsInsertPointCloudOnAdversarialRays) {
+  Rng rng(23);
+  const std::vector<Eigen::Vector3f> origins{
+      {0.4f, 0.8f, 1.2f}, {0.2f, 0.2f, 0.2f}, {0.13f, 0.37f, 1.2f}};
+  std::vector<std::vector<Eigen::Vector3f>> scans;
+  for (const auto& o : origins) scans.push_back(adversarial(o, rng));
+  expectSameAsOctomap(origins, scans, 10.0);
+}
+
+}  // namespace
+}  // namespace nbv
