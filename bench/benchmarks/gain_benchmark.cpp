@@ -1,14 +1,17 @@
-// View-gain evaluation: the panorama (fast) evaluator against the reference (nbvplanner-style)
-// evaluator on a partly mapped map of a real scene, same poses, same gain functions.
+// View-gain evaluation: the grid (fast, the bench's default) and panorama evaluators against the
+// reference (nbvplanner-style) evaluator on a partly mapped map of a real scene, same poses, same
+// gain functions.
 //
 // Map: the scene of NBV_BENCH_SCENE, else scenes/shipyard/scene.yaml, else scenes/ci_dock; rig M3
 // (512 x 288), scans rendered from 10 poses along the workspace and fused with OctoMap's model and
 // oracle-like class probabilities, so the map has free, occupied and unknown space. Poses: 200
 // seeded random positions in the workspace that are not occupied, each with 8 quantized yaws.
-// Reported: median relative error of the gain per (pose, yaw), the share of poses whose best yaw
-// is the same, the time per pose (all 8 yaws) of each evaluator, and
-//   ratio gain_vs_reference <reference time / panorama time>.
-// `--quick` (or NBV_BENCH_QUICK=1) times fewer reference poses (well under a minute).
+// Reported over all 200 poses: median relative error of the gain per (pose, yaw), the share of
+// poses whose best yaw is strictly the same (and, labelled as such, the share counting 1 % ties),
+// the CPU time per pose (all 8 yaws) of each evaluator, the grid's work counters, and
+//   ratio gain_vs_reference <reference CPU time / grid CPU time> (Bircher gain)
+//   ratio gain_vs_reference_semantic (semantic gain, vessel_bias).
+// `--quick` (or NBV_BENCH_QUICK=1) shortens the Google Benchmark part only.
 #include <benchmark/benchmark.h>
 
 #include <algorithm>
@@ -17,6 +20,7 @@
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
+#include <ctime>
 #include <filesystem>
 #include <numbers>
 #include <string>
@@ -24,6 +28,7 @@
 
 #include "../../plugins/gains/bircher/bircher_gain.h"
 #include "../../plugins/gains/semantic/semantic_gain.h"
+#include "benchmark_map.h"
 #include "loop/world.h"
 #include "map/grid_view_gain.h"
 #include "map/log_odds.h"
@@ -32,13 +37,11 @@
 #include "map/semantic_map.h"
 #include "render/renderer.h"
 #include "render/rig.h"
-#include "benchmark_map.h"
 
 namespace nbv {
 namespace {
 
 using namespace bench_map;  // NOLINT: the shared map fixture
-
 
 ViewGainOptions rangeOptions() {
   ViewGainOptions o;
@@ -80,7 +83,15 @@ BENCHMARK(BM_grid)->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_panorama)->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_reference)->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond);
 
-// Accuracy and the same-run ratio over all poses (reference timed over a subset in quick mode).
+double threadCpuSeconds() {
+  timespec t;
+  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &t);
+  return double(t.tv_sec) + 1e-9 * double(t.tv_nsec);
+}
+
+// Accuracy and the same-run ratio over all 200 poses (quick mode too: the reference's 200 poses
+// take a few seconds). Times are this thread's CPU time, so other processes on a busy machine
+// inflate both evaluators alike; wall time is printed beside it.
 void report() {
   Setup& s = setup();
   using Clock = std::chrono::steady_clock;
@@ -89,19 +100,32 @@ void report() {
     const char* name = which ? "semantic(vessel_bias)" : "bircher";
     GridViewGain fast(*s.map, s.rig, g, s.workspace, kGainRange);
     ReferenceViewGain reference(*s.map, s.rig, g, s.workspace, kGainRange);
-    const std::size_t n = s.quick ? 60 : s.positions.size();
+    const std::size_t n = s.positions.size();
     std::vector<double> errors;
-    int same_best = 0, poses = 0;
-    double t_fast = 0, t_ref = 0;
+    int same_best = 0, same_or_tie = 0, poses = 0;
+    double t_fast = 0, t_ref = 0, w_fast = 0, w_ref = 0;
+    GridViewGainStats sum{};
     std::vector<double> a(s.yaws.size()), b(s.yaws.size());
     for (std::size_t i = 0; i < n; ++i) {
-      auto t0 = Clock::now();
+      const auto w0 = Clock::now();
+      const double c0 = threadCpuSeconds();
       fast.evaluate(s.positions[i], s.yaws, a, rangeOptions());
-      auto t1 = Clock::now();
+      const double c1 = threadCpuSeconds();
+      const auto w1 = Clock::now();
+      const GridViewGainStats st = GridViewGain::lastStats();
+      sum.cells += st.cells;
+      sum.in_view += st.in_view;
+      sum.rays += st.rays;
+      sum.visible += st.visible;
+      sum.valued += st.valued;
+      sum.bricks_filled += st.bricks_filled;
       reference.evaluate(s.positions[i], s.yaws, b, rangeOptions());
-      auto t2 = Clock::now();
-      t_fast += std::chrono::duration<double>(t1 - t0).count();
-      t_ref += std::chrono::duration<double>(t2 - t1).count();
+      const double c2 = threadCpuSeconds();
+      const auto w2 = Clock::now();
+      t_fast += c1 - c0;
+      t_ref += c2 - c1;
+      w_fast += std::chrono::duration<double>(w1 - w0).count();
+      w_ref += std::chrono::duration<double>(w2 - w1).count();
       const double top = *std::max_element(b.begin(), b.end());
       if (!(top > 0.0)) continue;
       ++poses;
@@ -110,18 +134,27 @@ void report() {
       const auto best = [](const std::vector<double>& v) {
         return std::max_element(v.begin(), v.end()) - v.begin();
       };
-      // A tie within 1 % of the reference's best counts as the same choice.
-      if (best(a) == best(b) || b[std::size_t(best(a))] >= 0.99 * top) ++same_best;
+      if (best(a) == best(b)) ++same_best;
+      if (best(a) == best(b) || b[std::size_t(best(a))] >= 0.99 * top) ++same_or_tie;
     }
     std::sort(errors.begin(), errors.end());
     const double median = errors.empty() ? 0.0 : errors[errors.size() / 2];
     const double p90 = errors.empty() ? 0.0 : errors[errors.size() * 9 / 10];
-    std::printf("%s: %zu poses x %d yaws, scene %s\n", name, n, kYaws, s.scene_path.c_str());
+    const double per = 1.0 / double(std::max<std::size_t>(1, n));
+    std::printf("%s: %zu poses x %d yaws, gain range %.0f m, scene %s\n", name, n, kYaws,
+                kGainRange, s.scene_path.c_str());
+    std::printf("  median relative gain error %.4f (p90 %.4f)\n", median, p90);
     std::printf(
-        "  median relative gain error %.4f (p90 %.4f), best yaw same in %.1f %% of %d poses\n",
-        median, p90, 100.0 * same_best / std::max(1, poses), poses);
-    std::printf("  fast (grid) %.3f ms/pose, reference %.3f ms/pose\n", 1e3 * t_fast / n,
-                1e3 * t_ref / n);
+        "  best yaw the same in %.1f %% of %d poses (strictly the same yaw; %.1f %% counting a "
+        "yaw whose reference gain is within 1 %% of the best as the same)\n",
+        100.0 * same_best / std::max(1, poses), poses, 100.0 * same_or_tie / std::max(1, poses));
+    std::printf("  fast (grid) %.3f ms/pose, reference %.3f ms/pose (CPU); wall %.3f / %.3f\n",
+                1e3 * t_fast * per, 1e3 * t_ref * per, 1e3 * w_fast * per, 1e3 * w_ref * per);
+    std::printf(
+        "  grid per pose: %.0f voxels in range, %.0f in view and worth > 0, %.0f exact rays, "
+        "%.0f counted, %.0f newly valued, %.1f bricks read\n",
+        double(sum.cells) * per, double(sum.in_view) * per, double(sum.rays) * per,
+        double(sum.visible) * per, double(sum.valued) * per, double(sum.bricks_filled) * per);
     if (which == 0)
       std::printf("ratio gain_vs_reference %.2f\n", t_ref / t_fast);
     else

@@ -1,80 +1,151 @@
 // rrt_nbv planning time per iteration on a partly mapped map of a real scene (the map of
-// gain_benchmark), M3, gain range 8 m, a tree of at least 30 nodes, greedy_quantized orientation
-// over 8 yaws, the grid evaluator, semantic gain with vessel_bias. Prints the median plan time and
+// gain_benchmark, see benchmark_map.h), M3, the shipyard run's planner settings (gain range 15 m,
+// extension range 3 m, UAV radius 0.6 m), a tree of at least 30 nodes, greedy_quantized
+// orientation over 8 yaws, semantic gain with vessel_bias, the grid evaluator. Each plan starts
+// from one of the scan poses with a fresh planner, the first after a map change (the evaluator's
+// cache starts empty). Prints the median plan time (CPU time of this thread) with its breakdown
+// (view gain, map collision checks, the rest: sampling and tree), the same at gain range 8 m, and
 //   ratio plan_grid_vs_reference <reference-evaluator plan time / grid plan time>.
-//
-// Map and poses: see benchmark_map.h. `--quick` (or NBV_BENCH_QUICK=1) plans fewer times.
+// `--quick` (or NBV_BENCH_QUICK=1) plans fewer times.
 #include <benchmark/benchmark.h>
 
 #include <algorithm>
-#include <chrono>
-#include <cmath>
 #include <cstdio>
-#include <cstdlib>
-#include <cstring>
-#include <filesystem>
-#include <numbers>
-#include <string>
+#include <ctime>
 #include <vector>
 
-#include "../../plugins/gains/bircher/bircher_gain.h"
-#include "../../plugins/gains/semantic/semantic_gain.h"
-#include "loop/world.h"
 #include "../../plugins/planners/rrt_nbv/rrt_explorer.h"
+#include "benchmark_map.h"
 #include "map/grid_view_gain.h"
 #include "map/map_collision.h"
-#include "map/log_odds.h"
-#include "map/panorama_view_gain.h"
 #include "map/reference_view_gain.h"
-#include "map/semantic_map.h"
-#include "render/renderer.h"
-#include "render/rig.h"
-#include "benchmark_map.h"
 
 namespace nbv {
 namespace {
 
 using namespace bench_map;  // NOLINT: the shared map fixture
 
+constexpr double kRunGainRange = 15.0;  // scenes/shipyard/run.yaml
+constexpr double kRunExtension = 3.0;
 
+double cpuSeconds() {
+  timespec t;
+  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &t);
+  return double(t.tv_sec) + 1e-9 * double(t.tv_nsec);
+}
 
-double planMs(const ViewGain& view, std::uint64_t seed, int plans) {
-  Setup& s = setup();
-  MapCollisionChecker collision(*s.map);
-  Services services;
-  services.collision = &collision;
-  services.view_gain = &view;
-  services.workspace = s.workspace;
-  services.seed = seed;
+// Services that time the calls they pass on.
+struct TimedViewGain : ViewGain {
+  const ViewGain& inner;
+  mutable double seconds = 0.0;
+  mutable int calls = 0;
+  explicit TimedViewGain(const ViewGain& v) : inner(v) {}
+  void evaluate(const Vec3& p, std::span<const double> yaws, std::span<double> gains,
+                const ViewGainOptions& o) const override {
+    const double t0 = cpuSeconds();
+    inner.evaluate(p, yaws, gains, o);
+    seconds += cpuSeconds() - t0;
+    ++calls;
+  }
+};
+struct TimedCollision : CollisionChecker {
+  const CollisionChecker& inner;
+  mutable double seconds = 0.0;
+  explicit TimedCollision(const CollisionChecker& c) : inner(c) {}
+  bool pointFree(const Vec3& p, const CollisionOptions& o) const override {
+    const double t0 = cpuSeconds();
+    const bool free = inner.pointFree(p, o);
+    seconds += cpuSeconds() - t0;
+    return free;
+  }
+  bool segmentFree(const Vec3& a, const Vec3& b, const CollisionOptions& o) const override {
+    const double t0 = cpuSeconds();
+    const bool free = inner.segmentFree(a, b, o);
+    seconds += cpuSeconds() - t0;
+    return free;
+  }
+};
+
+struct PlanTimes {
+  double total = 0, gain = 0, collision = 0, nodes = 0, gain_calls = 0;  // medians (ms, counts)
+};
+
+double median(std::vector<double> v) {
+  std::sort(v.begin(), v.end());
+  return v.empty() ? 0.0 : v[v.size() / 2];
+}
+
+rrt::Settings runSettings(double gain_range) {
   rrt::Settings settings;
   settings.initial_iterations = 30;
-  settings.gain_range = kGainRange;
+  settings.gain_range = gain_range;
+  settings.extension_range = kRunExtension;
+  settings.uav_radius = 0.6;
   settings.orientation = rrt::Orientation::kGreedyQuantized;
-  std::vector<double> times;
-  const Bounds& ws = s.workspace;
+  return settings;
+}
+
+Vec3 startPosition(int i) {
+  const Bounds& ws = setup().workspace;
+  return Vec3(ws.min[0] + ws.size()[0] * (0.05 + 0.1 * (i % 10)),
+              ws.min[1] + ws.size()[1] * (i % 2 ? 0.3 : 0.7), ws.min[2] + ws.size()[2] * 0.5);
+}
+
+// Plans `plans` times with a fresh explorer (seed 1, 2, ...) and a fresh evaluator cache per plan.
+template <typename MakeView>
+PlanTimes planTimes(MakeView&& make_view, double gain_range, int plans) {
+  Setup& s = setup();
+  MapCollisionChecker collision(*s.map);
+  std::vector<double> total, gain, coll, nodes, calls;
   for (int i = 0; i < plans; ++i) {
-    rrt::Explorer explorer(settings, services);
+    const auto view = make_view(gain_range);
+    TimedViewGain timed_view(*view);
+    TimedCollision timed_collision(collision);
+    Services services;
+    services.collision = &timed_collision;
+    services.view_gain = &timed_view;
+    services.workspace = s.workspace;
+    services.seed = std::uint64_t(i + 1);
+    rrt::Explorer explorer(runSettings(gain_range), services);
     PlanRequest request;
-    request.current.position = Vec3(ws.min[0] + ws.size()[0] * (0.05 + 0.1 * (i % 10)),
-                                    ws.min[1] + ws.size()[1] * (i % 2 ? 0.3 : 0.7),
-                                    ws.min[2] + ws.size()[2] * 0.5);
-    const auto t0 = std::chrono::steady_clock::now();
+    request.current.position = startPosition(i);
+    const double t0 = cpuSeconds();
     const PlanResult r = explorer.plan(request);
-    times.push_back(
-        std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count());
+    total.push_back(1e3 * (cpuSeconds() - t0));
+    gain.push_back(1e3 * timed_view.seconds);
+    coll.push_back(1e3 * timed_collision.seconds);
+    nodes.push_back(double(explorer.tree().size() - 1));
+    calls.push_back(timed_view.calls);
     benchmark::DoNotOptimize(r.gain);
   }
-  std::sort(times.begin(), times.end());
-  return times[times.size() / 2];
+  return {median(total), median(gain), median(coll), median(nodes), median(calls)};
+}
+
+auto gridView() {
+  return [](double range) {
+    Setup& s = setup();
+    return std::make_unique<GridViewGain>(*s.map, s.rig, s.semantic, s.workspace, range);
+  };
+}
+auto referenceView() {
+  return [](double range) {
+    Setup& s = setup();
+    return std::make_unique<ReferenceViewGain>(*s.map, s.rig, s.semantic, s.workspace, range);
+  };
 }
 
 void BM_plan_grid(benchmark::State& state) {
-  Setup& s = setup();
-  GridViewGain view(*s.map, s.rig, s.semantic, s.workspace, kGainRange);
-  std::uint64_t seed = 1;
-  for (auto _ : state) benchmark::DoNotOptimize(planMs(view, seed++, 1));
+  for (auto _ : state) benchmark::DoNotOptimize(planTimes(gridView(), kRunGainRange, 1).total);
 }
 BENCHMARK(BM_plan_grid)->Unit(benchmark::kMillisecond);
+
+void print(const char* what, double range, const PlanTimes& t) {
+  std::printf(
+      "rrt_nbv plan, %s, gain range %.0f m: median %.2f ms (view gain %.2f ms in %.0f calls, "
+      "collision %.2f ms, sampling and tree %.2f ms), %.0f nodes\n",
+      what, range, t.total, t.gain, t.gain_calls, t.collision,
+      std::max(0.0, t.total - t.gain - t.collision), t.nodes);
+}
 
 }  // namespace
 }  // namespace nbv
@@ -83,17 +154,20 @@ int main(int argc, char** argv) {
   nbv::bench_args::Args args = nbv::bench_args::parse(argc, argv, "--benchmark_min_time=0.2");
   const bool quick = args.quick;
   int n = args.argc();
-  nbv::prepare(quick);
+  nbv::bench_map::prepare(quick);
   benchmark::Initialize(&n, args.argv.data());
   benchmark::RunSpecifiedBenchmarks();
-  nbv::Setup& s = nbv::setup();
+  const nbv::bench_map::Setup& s = nbv::bench_map::setup();
   const int plans = quick ? 10 : 40;
-  nbv::GridViewGain grid(*s.map, s.rig, s.semantic, s.workspace, nbv::kGainRange);
-  nbv::ReferenceViewGain reference(*s.map, s.rig, s.semantic, s.workspace, nbv::kGainRange);
-  const double t_grid = nbv::planMs(grid, 1, plans);
-  const double t_ref = nbv::planMs(reference, 1, quick ? 3 : 10);
-  std::printf("rrt_nbv plan, %s, >= 30 nodes x 8 yaws: median %.2f ms (grid), %.2f ms (reference)\n",
-              s.scene_path.c_str(), t_grid, t_ref);
-  std::printf("ratio plan_grid_vs_reference %.2f\n", t_ref / t_grid);
+  std::printf("scene %s, M3, >= 30 nodes x 8 yaws (greedy_quantized), extension 3 m, CPU time\n",
+              s.scene_path.c_str());
+  const nbv::PlanTimes grid = nbv::planTimes(nbv::gridView(), nbv::kRunGainRange, plans);
+  nbv::print("grid", nbv::kRunGainRange, grid);
+  const nbv::PlanTimes grid8 = nbv::planTimes(nbv::gridView(), 8.0, plans);
+  nbv::print("grid", 8.0, grid8);
+  const nbv::PlanTimes ref =
+      nbv::planTimes(nbv::referenceView(), nbv::kRunGainRange, quick ? 3 : 5);
+  nbv::print("reference", nbv::kRunGainRange, ref);
+  std::printf("ratio plan_grid_vs_reference %.2f\n", ref.total / grid.total);
   return 0;
 }

@@ -1,20 +1,27 @@
 // The fast gain evaluator: every yaw of a set in one pass over the voxels around a position.
 // Visibility is the reference's (a voxel counts when the line to its centre crosses no occupied
-// voxel) but computed by dynamic programming instead of one ray per voxel: a voxel is visible
-// when the neighbour the line enters it from is visible and not occupied, so each voxel's
-// visibility costs one step however far it is. The rig turns about the vertical axis only, so
-// visibility is shared by all yaws; per yaw a voxel counts when its centre lies in some camera's
-// field of view and range (the reference's frustum test). States and per-voxel gains are cached
-// while the map revision stays the same: the nodes of one planning step share most voxels.
+// voxel before it), judged from the body position for all cameras, so it is shared by all yaws;
+// per yaw a voxel counts when its centre lies in some camera's field of view and range (the
+// reference's frustum test, from each camera's own origin).
 //
-// Approximations: lines start at the body position rather than at each camera (the rig's cameras
-// sit centimetres from it), and a line's path is re-aimed at the centre of each voxel it enters.
+// Visibility by dynamic programming over the voxel grid, outward from the origin's voxel: the line
+// to a voxel centre is one of the monotone 6-connected lattice paths from the origin's voxel, and
+// for each voxel the pass knows whether every such path is free (then the line is, exactly),
+// whether none is (then the line is blocked, exactly), and the fraction of free paths. Only voxels
+// in between whose fraction is not decisive get one exact ray through the cached occupancy.
+// Occupancy and per-voxel gains are cached in 8^3 bricks while the map revision stays the same:
+// the nodes of one planning step share most voxels.
+//
+// Approximation: lines start at the body position rather than at each camera (the rig's cameras
+// sit centimetres from it); with the default thresholds a few voxels in the penumbra of an
+// occluder are decided by the path fraction instead of a ray.
 #pragma once
 
 #include <nbv/gain_function.h>
 #include <nbv/services.h>
 
 #include <cstdint>
+#include <memory>
 #include <span>
 #include <vector>
 
@@ -22,11 +29,34 @@
 
 namespace nbv {
 
+struct GridVisibility {
+  // Path-fraction thresholds for voxels that are neither surely visible nor surely hidden: at or
+  // below `hidden` the voxel is hidden, at or above `visible` visible, in between one exact ray
+  // decides. hidden = 0 and visible = 1 make every decision exact (from the body position).
+  float hidden = 0.2f;
+  float visible = 0.8f;
+  // Values one voxel in stride^3 (those whose keys are multiples of stride on every axis) and
+  // weighs it stride^3: an estimate of the sum at a fraction of the cost. 1 = every voxel.
+  int stride = 1;
+};
+
+// Counters of the last evaluate() on this thread, for benchmarks and tests.
+struct GridViewGainStats {
+  std::size_t cells = 0;    // voxels in range and workspace
+  std::size_t in_view = 0;  // of them, inside some yaw's frustum
+  std::size_t rays = 0;     // exact rays cast
+  std::size_t visible = 0;  // voxels counted for some yaw
+  std::size_t valued = 0;   // gain values computed (not cached)
+  std::size_t bricks_filled = 0;
+};
+
 class GridViewGain : public ViewGain {
  public:
   // `max_range` (metres, 0 = none) caps every camera's range.
   GridViewGain(const SemanticMap& map, const Rig& rig, const GainFunction& gain,
-               const Bounds& workspace, double max_range = 0.0);
+               const Bounds& workspace, double max_range = 0.0,
+               const GridVisibility& visibility = {});
+  ~GridViewGain() override;
 
   void evaluate(const Vec3& position, std::span<const double> yaws, std::span<double> gains,
                 const ViewGainOptions& options) const override;
@@ -35,18 +65,25 @@ class GridViewGain : public ViewGain {
   void visibleVoxels(const Vec3& position, double yaw, const ViewGainOptions& options,
                      std::vector<VoxelKey>& out) const;
 
+  static GridViewGainStats lastStats();
+
  private:
   struct Scratch;
-  // Fills scratch with the voxels in view for some yaw and a bit mask of the yaws that see each.
+  struct ViewTable;
+  // Fills scratch with the voxels visible for some yaw, a bit mask of the yaws that see each and
+  // their gain values; `skip_zero` leaves out voxels whose gain is 0 (they add nothing).
   void collect(const Vec3& position, std::span<const double> yaws, const ViewGainOptions& options,
-               Scratch& scratch) const;
+               bool skip_zero, Scratch& scratch) const;
   double rangeFor(const Camera& camera, const ViewGainOptions& options) const;
+  static std::shared_ptr<const ViewTable> sharedViewTable(const Rig& rig);
 
   const SemanticMap& map_;
   Rig rig_;
   const GainFunction& gain_;
   Bounds workspace_;
   double max_range_;
+  GridVisibility visibility_;
+  std::shared_ptr<const ViewTable> table_;  // which cameras surely see / may see a direction
   std::uint64_t id_;
 };
 

@@ -1,0 +1,203 @@
+// One whole iteration of the loop at M3, 512 x 288 on the shipyard (NBV_BENCH_SCENE, else
+// scenes/shipyard, else scenes/ci_dock): render depth and labels with the World's renderer, apply
+// the sensor's axial noise, segment with the oracle, fuse every pixel into the SemanticMap, plan
+// with rrt_nbv and act (fly the first edge, checked by the Bullet referee), with the planner and
+// gain settings of scenes/shipyard/run.yaml (Bircher gain, gain range 15 m, extension range 3 m,
+// UAV radius 0.6 m, initial_iterations 15, uniform yaw). The episode starts at the scene's start
+// pose on an empty map. Prints the median iteration time (wall clock, the phases run on all cores
+// where they can) and the median of each phase, for the grid evaluator (the bench's default) and,
+// as the baseline in the same run, for the reference (nbvplanner-style) evaluator, and
+//   ratio iteration_vs_reference_gain <median baseline iteration / median grid iteration>.
+// `--quick` (or NBV_BENCH_QUICK=1): 12 iterations with the grid, 3 with the reference.
+#include <benchmark/benchmark.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cstdio>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "../../plugins/gains/bircher/bircher_gain.h"
+#include "../../plugins/planners/rrt_nbv/rrt_explorer.h"
+#include "../../plugins/segmenters/oracle/oracle.h"
+#include "../../plugins/sensors/pinhole_rgbd/pinhole_rgbd.h"
+#include "bench_args.h"
+#include "loop/world.h"
+#include "map/grid_view_gain.h"
+#include "map/map_collision.h"
+#include "map/reference_view_gain.h"
+#include "map/semantic_map.h"
+#include "render/renderer.h"
+#include "render/rig.h"
+
+namespace nbv {
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+double msSince(Clock::time_point t0) {
+  return std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
+}
+
+struct Phases {
+  std::vector<double> render, segment, fuse, plan, act, total;
+  int collisions = 0;
+  std::vector<double> nodes;
+};
+
+double median(std::vector<double> v) {
+  std::sort(v.begin(), v.end());
+  return v.empty() ? 0.0 : v[v.size() / 2];
+}
+
+enum class Evaluator { kGrid, kReference };
+
+Phases runEpisode(const std::string& scene_path, Evaluator which, int iterations) {
+  constexpr double kResolution = 0.4;
+  World world(scene_path, kResolution);
+  const SceneDescription& scene = world.scene();
+  const Rig rig = rigPreset("M3");
+  MapConfig config;
+  config.resolution = kResolution;
+  config.classes = scene.classes;
+  SemanticMap map(config);
+  MapCollisionChecker collision(map);
+  const int k_n = scene.classes.size();
+
+  Services services;
+  services.classes = &scene.classes;
+  services.rig = &rig;
+  services.collision = &collision;
+  services.workspace = scene.workspace;
+  services.map_resolution = kResolution;
+  PinholeRgbd sensor;
+  sensor.configure(Params("sensor"), services);
+  Oracle oracle;
+  oracle.configure(Params("segmenter"), services);
+  BircherGain gain;
+  gain.configure(Params("gain"), services);
+  std::unique_ptr<ViewGain> view;
+  if (which == Evaluator::kGrid)
+    view = std::make_unique<GridViewGain>(map, rig, gain, scene.workspace);
+  else
+    view = std::make_unique<ReferenceViewGain>(map, rig, gain, scene.workspace);
+  services.view_gain = view.get();
+  services.seed = deriveSeed(1, "planner");
+  rrt::Settings settings;  // scenes/shipyard/run.yaml
+  settings.gain_range = 15.0;
+  settings.extension_range = 3.0;
+  settings.uav_radius = 0.6;
+  rrt::Explorer planner(settings, services);
+  const InverseModel inverse = sensor.inverseModel();
+  RenderOptions render_options;
+  render_options.rgb = false;  // the oracle reads labels only
+
+  Phases out;
+  Pose pose = scene.start;
+  std::vector<Frame> frames;
+  std::vector<float> probs, ranges, hit_lo, class_rows;
+  std::vector<Eigen::Vector3f> points;
+  for (int it = 0; it < iterations; ++it) {
+    const auto t_it = Clock::now();
+    auto t0 = Clock::now();
+    world.renderer().renderRig(rig, pose, frames, render_options);
+    for (std::size_t c = 0; c < frames.size(); ++c) {
+      Rng rng(deriveSeed(1, "noise/" + std::to_string(it) + "/" + std::to_string(c)));
+      sensor.applyNoise(
+          rig.cameras[c],
+          ImageView<float>{frames[c].depth.data(), frames[c].width, frames[c].height, 1}, rng);
+    }
+    out.render.push_back(msSince(t0));
+    double segment_ms = 0.0, fuse_ms = 0.0;
+    for (std::size_t c = 0; c < frames.size(); ++c) {
+      const Frame& f = frames[c];
+      const Camera& cam = rig.cameras[c];
+      const std::size_t npx = std::size_t(f.width) * f.height;
+      t0 = Clock::now();
+      probs.assign(npx * std::size_t(k_n), 0.0f);
+      SegmenterInput in;
+      in.camera = &cam;
+      in.depth = {f.depth.data(), f.width, f.height, 1};
+      in.labels = {f.labels.data(), f.width, f.height, 1};
+      oracle.segment(in, ProbabilityImage{probs.data(), f.width, f.height, k_n});
+      segment_ms += msSince(t0);
+      t0 = Clock::now();
+      points.clear();
+      ranges.clear();
+      class_rows.clear();
+      for (int y = 0; y < f.height; ++y)
+        for (int x = 0; x < f.width; ++x) {
+          const std::size_t idx = std::size_t(y) * f.width + x;
+          const float d = f.depth[idx];
+          if (!(d > 0.0f)) continue;
+          const Vec3 pc = pixelRay(cam.intrinsics, x, y) * double(d);
+          points.push_back((f.world_T_camera * pc).cast<float>());
+          ranges.push_back(float(pc.norm()));
+          for (int k = 0; k < k_n; ++k) class_rows.push_back(probs[std::size_t(k) * npx + idx]);
+        }
+      hit_lo.resize(ranges.size());
+      sensor.hitLogOdds(ranges, hit_lo);
+      ScanInput scan;
+      scan.origin = f.world_T_camera.translation();
+      scan.endpoints = points;
+      scan.hit_log_odds = hit_lo;
+      scan.class_probs = class_rows;
+      scan.max_range = cam.intrinsics.max_range;
+      map.insertScan(scan, inverse);
+      fuse_ms += msSince(t0);
+    }
+    out.segment.push_back(segment_ms);
+    out.fuse.push_back(fuse_ms);
+    t0 = Clock::now();
+    const PlanResult plan = planner.plan(PlanRequest{pose, it, 0.0});
+    out.plan.push_back(msSince(t0));
+    out.nodes.push_back(double(planner.tree().size() - 1));
+    t0 = Clock::now();
+    if (plan.status == PlanStatus::kOk)
+      for (const Pose& next : plan.path) {
+        if (world.referee().sweepHits(pose.position, next.position, 0.5)) {
+          ++out.collisions;
+          break;
+        }
+        pose = next;
+      }
+    out.act.push_back(msSince(t0));
+    out.total.push_back(msSince(t_it));
+    if (plan.status == PlanStatus::kNothingToGain) break;
+  }
+  return out;
+}
+
+void print(const char* name, const Phases& p) {
+  std::printf(
+      "%s: %zu iterations, median %.1f ms (render+noise %.1f, segment %.1f, fuse %.1f, plan %.1f, "
+      "act %.2f; medians per phase), %.0f tree nodes, %d referee collisions\n",
+      name, p.total.size(), median(p.total), median(p.render), median(p.segment), median(p.fuse),
+      median(p.plan), median(p.act), median(p.nodes), p.collisions);
+}
+
+void BM_iteration_grid(benchmark::State& state) {
+  const std::string scene = bench_args::scenePath();
+  for (auto _ : state) benchmark::DoNotOptimize(runEpisode(scene, Evaluator::kGrid, 3).total);
+}
+BENCHMARK(BM_iteration_grid)->Unit(benchmark::kMillisecond)->Iterations(1);
+
+}  // namespace
+}  // namespace nbv
+
+int main(int argc, char** argv) {
+  nbv::bench_args::Args args = nbv::bench_args::parse(argc, argv, "--benchmark_min_time=0.01");
+  int n = args.argc();
+  benchmark::Initialize(&n, args.argv.data());
+  benchmark::RunSpecifiedBenchmarks();
+  const std::string scene = nbv::bench_args::scenePath();
+  std::printf("scene %s, M3 512 x 288, run.yaml planner settings, wall clock\n", scene.c_str());
+  const nbv::Phases grid = nbv::runEpisode(scene, nbv::Evaluator::kGrid, args.quick ? 12 : 40);
+  nbv::print("grid evaluator", grid);
+  const nbv::Phases ref = nbv::runEpisode(scene, nbv::Evaluator::kReference, args.quick ? 3 : 8);
+  nbv::print("reference evaluator", ref);
+  std::printf("ratio iteration_vs_reference_gain %.2f\n",
+              nbv::median(ref.total) / nbv::median(grid.total));
+  return 0;
+}

@@ -1,0 +1,292 @@
+// The grid (fast, default) gain evaluator against the reference (nbvplanner-style) evaluator on
+// small maps: with cameras at the body centre and exact visibility decisions the two see exactly
+// the same voxels, occlusion included; the default thresholds stay within a small error; cached
+// values follow the map revision; results do not depend on call order or batching.
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+#include <numbers>
+#include <stdexcept>
+#include <vector>
+
+#include "map/grid_view_gain.h"
+#include "map/map_collision.h"
+#include "map/reference_view_gain.h"
+#include "map/semantic_map.h"
+#include "plugins/gains/bircher/bircher_gain.h"
+#include "plugins/gains/entropy/entropy_gain.h"
+#include "plugins/planners/rrt_nbv/rrt_explorer.h"
+
+namespace nbv {
+namespace {
+
+constexpr double kRange = 4.0;
+
+Camera camera(const std::string& name, double azimuth, const Vec3& offset, double pitch = 0.0) {
+  Camera c;
+  c.name = name;
+  c.intrinsics.width = 80;
+  c.intrinsics.height = 48;
+  c.intrinsics.fx = c.intrinsics.fy = 60.0;
+  c.intrinsics.cx = 40.0;
+  c.intrinsics.cy = 24.0;
+  c.intrinsics.max_range = kRange;
+  Eigen::Matrix3d r;  // camera x right, y down, z forward -> body -y, -z, +x
+  r.col(0) = Vec3(0, -1, 0);
+  r.col(1) = Vec3(0, 0, -1);
+  r.col(2) = Vec3(1, 0, 0);
+  c.body_T_camera = Transform::Identity();
+  c.body_T_camera.linear() = Eigen::AngleAxisd(azimuth, Vec3::UnitZ()).toRotationMatrix() *
+                             Eigen::AngleAxisd(-pitch, Vec3::UnitY()).toRotationMatrix() * r;
+  c.body_T_camera.translation() = offset;
+  return c;
+}
+
+// Front, left, right and a camera pitched down, all at the body centre unless `offset` > 0.
+Rig rig4(double offset) {
+  Rig rig;
+  rig.name = "custom";
+  const double q = std::numbers::pi / 2;
+  rig.cameras = {camera("front", 0.0, Vec3(offset, 0, 0)), camera("left", q, Vec3(0, offset, 0)),
+                 camera("right", -q, Vec3(0, -offset, 0)),
+                 camera("down", 0.0, Vec3(0, 0, -offset), -1.2)};
+  return rig;
+}
+
+Bounds workspace() { return Bounds{Vec3(-6, -6, -2), Vec3(6, 6, 2)}; }
+
+std::vector<double> yawSet(int n) {
+  std::vector<double> yaws;
+  for (int i = 0; i < n; ++i) yaws.push_back(-std::numbers::pi + 2 * std::numbers::pi * i / n);
+  return yaws;
+}
+
+const GridVisibility kExact{0.0f, 1.0f, 1};
+
+class GridGainTest : public ::testing::Test {
+ protected:
+  GridGainTest() : map_(config()) {
+    bircher_.configure(Params("gain"), Services{});
+    entropy_.configure(Params("gain"), Services{});
+  }
+  static MapConfig config() {
+    MapConfig c;
+    c.resolution = 0.4;
+    return c;
+  }
+  // A wall at x = 2.2, a pillar at (-1.5, 1.5) and a slanted plate, scanned from two points so
+  // the map has free, occupied and unknown space with shadows in several directions.
+  void buildScene() {
+    std::vector<Eigen::Vector3f> endpoints;
+    for (int iy = -20; iy <= 20; ++iy)
+      for (int iz = -15; iz <= 15; ++iz) endpoints.emplace_back(2.2f, 0.1f * iy, 0.1f * iz);
+    for (int iz = -15; iz <= 15; ++iz)
+      for (int a = 0; a < 8; ++a)
+        endpoints.emplace_back(-1.5f + 0.1f * (a % 3), 1.5f + 0.1f * (a / 3), 0.1f * iz);
+    for (int i = 0; i < 12; ++i)
+      for (int j = 0; j < 12; ++j)
+        endpoints.emplace_back(-2.0f + 0.1f * i, -2.5f + 0.05f * j, -0.5f + 0.1f * i);
+    insert(Vec3(0.05, 0.02, 0.03), endpoints);
+    insert(Vec3(-0.7, -0.9, 0.4), endpoints);
+  }
+  void insert(const Vec3& origin, const std::vector<Eigen::Vector3f>& endpoints) {
+    const std::vector<float> hits(endpoints.size(), 2.0f);
+    ScanInput scan;
+    scan.origin = origin;
+    scan.endpoints = endpoints;
+    scan.hit_log_odds = hits;
+    scan.max_range = 50.0;
+    InverseModel model;
+    model.name = "test";
+    map_.insertScan(scan, model);
+  }
+
+  SemanticMap map_;
+  BircherGain bircher_;
+  EntropyGain entropy_;
+};
+
+const std::vector<Vec3>& positions() {
+  static const std::vector<Vec3> p = {Vec3(0.13, 0.27, 0.31), Vec3(-0.5, -1.0, 0.0),
+                                      Vec3(1.0, 1.0, -0.5), Vec3(-0.33, 0.61, -0.77)};
+  return p;
+}
+
+TEST_F(GridGainTest, ExactModeSeesExactlyTheReferenceVoxelsThroughOcclusion) {
+  buildScene();
+  const Rig rig = rig4(0.0);  // cameras at the body centre: the one approximation vanishes
+  const GridViewGain fast(map_, rig, bircher_, workspace(), 0.0, kExact);
+  const ReferenceViewGain reference(map_, rig, bircher_, workspace());
+  for (const Vec3& p : positions())
+    for (double yaw : {0.0, 0.7, -2.4, 3.0}) {
+      std::vector<VoxelKey> a, b;
+      fast.visibleVoxels(p, yaw, {}, a);
+      reference.visibleVoxels(p, yaw, {}, b);
+      ASSERT_GT(b.size(), 300u);
+      std::sort(b.begin(), b.end(),
+                [](const VoxelKey& x, const VoxelKey& y) { return x.packed() < y.packed(); });
+      EXPECT_EQ(a, b) << "position " << p.transpose() << " yaw " << yaw;
+    }
+}
+
+TEST_F(GridGainTest, ExactModeGainsEqualTheReference) {
+  buildScene();
+  const Rig rig = rig4(0.0);
+  const std::vector<double> yaws = yawSet(8);
+  for (const GainFunction* gain :
+       {static_cast<const GainFunction*>(&bircher_), static_cast<const GainFunction*>(&entropy_)}) {
+    const GridViewGain fast(map_, rig, *gain, workspace(), 0.0, kExact);
+    const ReferenceViewGain reference(map_, rig, *gain, workspace());
+    for (const Vec3& p : positions()) {
+      std::vector<double> g_fast(yaws.size()), g_ref(yaws.size());
+      fast.evaluate(p, yaws, g_fast, {});
+      reference.evaluate(p, yaws, g_ref, {});
+      for (std::size_t i = 0; i < yaws.size(); ++i)
+        EXPECT_NEAR(g_fast[i], g_ref[i], 1e-3 * std::max(1.0, g_ref[i]))
+            << "position " << p.transpose() << " yaw " << yaws[i];
+    }
+  }
+}
+
+TEST_F(GridGainTest, DefaultThresholdsAndCameraOffsetsStayClose) {
+  buildScene();
+  const Rig rig = rig4(0.15);  // the rig presets' arm length
+  const std::vector<double> yaws = yawSet(8);
+  const GridViewGain fast(map_, rig, bircher_, workspace());
+  const ReferenceViewGain reference(map_, rig, bircher_, workspace());
+  std::vector<double> errors;
+  for (const Vec3& p : positions()) {
+    std::vector<double> g_fast(yaws.size()), g_ref(yaws.size());
+    fast.evaluate(p, yaws, g_fast, {});
+    reference.evaluate(p, yaws, g_ref, {});
+    for (std::size_t i = 0; i < yaws.size(); ++i) {
+      ASSERT_GT(g_ref[i], 0.0);
+      EXPECT_NEAR(g_fast[i] / g_ref[i], 1.0, 0.1) << "position " << p.transpose();
+      errors.push_back(std::abs(g_fast[i] / g_ref[i] - 1.0));
+    }
+  }
+  std::nth_element(errors.begin(), errors.begin() + errors.size() / 2, errors.end());
+  EXPECT_LE(errors[errors.size() / 2], 0.03) << "median relative error";
+}
+
+TEST_F(GridGainTest, CachedValuesFollowTheMapRevision) {
+  const Rig rig = rig4(0.0);
+  const GridViewGain fast(map_, rig, bircher_, workspace(), 0.0, kExact);
+  const ReferenceViewGain reference(map_, rig, bircher_, workspace());
+  const std::vector<double> yaws = yawSet(4);
+  std::vector<double> before(4), after(4), ref(4);
+  fast.evaluate(positions()[0], yaws, before, {});
+  const std::uint64_t revision = map_.revision();
+  buildScene();  // much of the view becomes known: Bircher's gain must drop
+  ASSERT_NE(map_.revision(), revision);
+  fast.evaluate(positions()[0], yaws, after, {});
+  reference.evaluate(positions()[0], yaws, ref, {});
+  for (std::size_t i = 0; i < 4; ++i) {
+    EXPECT_LT(after[i], before[i]);
+    EXPECT_NEAR(after[i], ref[i], 1e-6) << "stale cached occupancy or values";
+  }
+}
+
+TEST_F(GridGainTest, TwoEvaluatorsOnOneThreadDoNotShareCachedValues) {
+  buildScene();
+  const Rig rig = rig4(0.0);
+  const GridViewGain counts(map_, rig, bircher_, workspace(), 0.0, kExact);
+  const GridViewGain entropy(map_, rig, entropy_, workspace(), 0.0, kExact);
+  const ReferenceViewGain reference(map_, rig, entropy_, workspace());
+  const std::vector<double> yaws = yawSet(4);
+  std::vector<double> a(4), b(4), ref(4);
+  counts.evaluate(positions()[1], yaws, a, {});
+  entropy.evaluate(positions()[1], yaws, b, {});
+  reference.evaluate(positions()[1], yaws, ref, {});
+  for (std::size_t i = 0; i < 4; ++i) EXPECT_NEAR(b[i], ref[i], 1e-3 * ref[i]);
+}
+
+TEST_F(GridGainTest, BatchSingleYawsAndCallOrderGiveIdenticalGains) {
+  buildScene();
+  const Rig rig = rig4(0.15);
+  const std::vector<double> yaws = yawSet(6);
+  std::vector<double> cold(yaws.size()), warm(yaws.size());
+  {
+    const GridViewGain fast(map_, rig, entropy_, workspace());
+    fast.evaluate(positions()[2], yaws, cold, {});
+  }
+  const GridViewGain fast(map_, rig, entropy_, workspace());
+  for (const Vec3& p : positions()) {  // fill the cache from elsewhere first
+    std::vector<double> g(yaws.size());
+    fast.evaluate(p, yaws, g, {});
+  }
+  fast.evaluate(positions()[2], yaws, warm, {});
+  EXPECT_EQ(cold, warm);
+  for (std::size_t i = 0; i < yaws.size(); ++i) {
+    double g = 0.0;
+    fast.evaluate(positions()[2], std::span<const double>(&yaws[i], 1), std::span<double>(&g, 1),
+                  {});
+    EXPECT_DOUBLE_EQ(g, warm[i]);
+  }
+}
+
+TEST_F(GridGainTest, UnalignedYawsUseTheTableConservatively) {
+  buildScene();
+  const Rig rig = rig4(0.0);
+  const GridViewGain fast(map_, rig, bircher_, workspace(), 0.0, kExact);
+  const ReferenceViewGain reference(map_, rig, bircher_, workspace());
+  const std::vector<double> yaws = {0.0123, -1.234567, 2.9999, 0.5 * std::numbers::pi + 1e-4};
+  std::vector<double> a(yaws.size()), b(yaws.size());
+  fast.evaluate(positions()[0], yaws, a, {});
+  reference.evaluate(positions()[0], yaws, b, {});
+  for (std::size_t i = 0; i < yaws.size(); ++i) EXPECT_DOUBLE_EQ(a[i], b[i]) << yaws[i];
+}
+
+// rrt_nbv on the grid evaluator: a seed fixes the tree, whether the evaluator's cache is cold
+// (a new evaluator) or warm (filled by an earlier plan on the same map revision).
+TEST_F(GridGainTest, PlannerTreeIsFixedBySeedWithColdOrWarmCache) {
+  buildScene();
+  const Rig rig = rig4(0.15);
+  const MapCollisionChecker collision(map_);
+  rrt::Settings settings;
+  settings.initial_iterations = 20;
+  settings.gain_range = 3.0;
+  settings.extension_range = 1.0;
+  settings.uav_radius = 0.3;
+  settings.orientation = rrt::Orientation::kGreedyQuantized;
+  const auto plan = [&](const ViewGain& view, std::uint64_t seed) {
+    Services services;
+    services.collision = &collision;
+    services.view_gain = &view;
+    services.workspace = workspace();
+    services.seed = seed;
+    rrt::Explorer explorer(settings, services);
+    PlanRequest request;
+    request.current.position = Vec3(0.05, 0.02, 0.03);
+    explorer.plan(request);
+    std::vector<double> out;
+    for (std::size_t i = 1; i < explorer.tree().size(); ++i) {
+      const rrt::Node& n = explorer.tree().node(int(i));
+      out.insert(out.end(), {n.pose.position.x(), n.pose.position.y(), n.pose.position.z(),
+                             n.pose.yaw, n.gain});
+    }
+    return out;
+  };
+  const GridViewGain view(map_, rig, entropy_, workspace());
+  const std::vector<double> cold = plan(view, 5);
+  ASSERT_GE(cold.size(), 20u * 5u);
+  EXPECT_EQ(plan(view, 5), cold);  // warm cache
+  const GridViewGain fresh(map_, rig, entropy_, workspace());
+  EXPECT_EQ(plan(fresh, 5), cold);
+  EXPECT_NE(plan(view, 6), cold);
+}
+
+TEST_F(GridGainTest, BadSettingsAreRejected) {
+  const Rig rig = rig4(0.0);
+  EXPECT_THROW(GridViewGain(map_, rig, bircher_, workspace(), 0.0, GridVisibility{0.6f, 0.4f, 1}),
+               std::invalid_argument);
+  EXPECT_THROW(GridViewGain(map_, rig, bircher_, workspace(), 0.0, GridVisibility{0.2f, 0.8f, 0}),
+               std::invalid_argument);
+  const GridViewGain fast(map_, rig, bircher_, workspace());
+  std::vector<double> yaws(3), gains(2);
+  EXPECT_THROW(fast.evaluate(Vec3::Zero(), yaws, gains, {}), std::invalid_argument);
+}
+
+}  // namespace
+}  // namespace nbv
