@@ -3,6 +3,8 @@
 // pixel counts, byte-identical repeats, and what bad arguments do.
 #include <gtest/gtest.h>
 
+#include "cli_runner.h"
+
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
@@ -17,29 +19,10 @@ namespace {
 
 namespace fs = std::filesystem;
 
-struct Result {
-  int code = 0;
-  std::string output;  // stdout and stderr
-};
+using Result = nbv::test::CliResult;
+using nbv::test::runCli;
 
-Result runCli(const std::string& args) {
-  const std::string cmd = std::string(NBV_CLI) + " " + args + " 2>&1";
-  Result r;
-  FILE* pipe = ::popen(cmd.c_str(), "r");
-  if (!pipe) return {-1, "popen failed"};
-  char buf[4096];
-  while (std::fgets(buf, sizeof(buf), pipe)) r.output += buf;
-  const int status = ::pclose(pipe);
-  r.code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-  return r;
-}
-
-std::string slurp(const fs::path& p) {
-  std::ifstream in(p, std::ios::binary);
-  std::stringstream ss;
-  ss << in.rdbuf();
-  return ss.str();
-}
+using nbv::test::slurp;
 
 std::vector<std::vector<std::string>> readCsv(const fs::path& p) {
   std::vector<std::vector<std::string>> rows;

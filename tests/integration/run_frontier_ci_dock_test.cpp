@@ -3,6 +3,8 @@
 // become metrics columns, and the same seed repeats the run exactly.
 #include <gtest/gtest.h>
 
+#include "cli_runner.h"
+
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
@@ -15,29 +17,10 @@ namespace {
 
 namespace fs = std::filesystem;
 
-struct Result {
-  int code = 0;
-  std::string output;
-};
+using Result = nbv::test::CliResult;
+using nbv::test::runCli;
 
-Result runCli(const std::string& args) {
-  const std::string cmd = std::string(NBV_CLI) + " " + args + " 2>&1";
-  Result r;
-  FILE* pipe = ::popen(cmd.c_str(), "r");
-  if (!pipe) return {-1, "popen failed"};
-  char buf[4096];
-  while (std::fgets(buf, sizeof(buf), pipe)) r.output += buf;
-  const int status = ::pclose(pipe);
-  r.code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-  return r;
-}
-
-std::string slurp(const fs::path& p) {
-  std::ifstream in(p);
-  std::stringstream ss;
-  ss << in.rdbuf();
-  return ss.str();
-}
+using nbv::test::slurp;
 
 std::vector<std::string> split(const std::string& line) {
   std::vector<std::string> out;

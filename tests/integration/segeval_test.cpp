@@ -2,6 +2,8 @@
 // scores 1 everywhere, the confusion plugin's counts do not depend on the thread count, the onnx
 // plugin runs on a dataset of another image size, and a dataset class the run lacks is bad input.
 #include <gtest/gtest.h>
+
+#include "cli_runner.h"
 #include <nbv/services.h>
 
 #include <cstdio>
@@ -15,22 +17,8 @@ namespace {
 
 namespace fs = std::filesystem;
 
-struct Result {
-  int code = 0;
-  std::string output;
-};
-
-Result runCli(const std::string& args) {
-  const std::string cmd = std::string(NBV_CLI) + " " + args + " 2>&1";
-  Result r;
-  FILE* pipe = ::popen(cmd.c_str(), "r");
-  if (!pipe) return {-1, "popen failed"};
-  char buf[4096];
-  while (std::fgets(buf, sizeof(buf), pipe)) r.output += buf;
-  const int status = ::pclose(pipe);
-  r.code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-  return r;
-}
+using Result = nbv::test::CliResult;
+using nbv::test::runCli;
 
 nlohmann::json readJson(const fs::path& p) {
   std::ifstream in(p);
