@@ -1,6 +1,6 @@
 # Segmenter evaluation and runs with the shipped ONNX model: `nbv-bench segeval` this file over a
 # dataset folder (see README "Segmenters"), or `nbv-bench run` it for the loop with the DNN in it.
-scene: scene.yaml
+scene: shipyard/scene.yaml
 seed: 1
 steps: 100
 rig: M3
