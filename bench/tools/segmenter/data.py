@@ -5,8 +5,8 @@ are class ids into the dataset's "classes"; load() maps them onto the model's cl
 so a dataset with a different class order still trains the same channels.
 
 Augmentation runs on whole batches in torch, drawn from a torch.Generator, so a seed fixes it:
-random scaled crop and horizontal flip (geometry, labels follow with nearest sampling), then a
-heavy colour chain for crossing the style gap (brightness, contrast, saturation, hue rotation,
+random scaled crop and horizontal flip (geometry, labels follow with nearest sampling), optional
+per-class recolouring (class_colour), then a heavy colour chain for crossing the style gap (brightness, contrast, saturation, hue rotation,
 channel permutation, grayscale, inversion, gamma, per-channel gain, blur, noise).
 """
 
@@ -143,7 +143,8 @@ def _hue_rotate(x, angle):
 
 
 def _blur(x, sigma):
-    r = 2
+    # Radius 2 up to sigma 1.5 (the original kernel, so older recipes replay exactly).
+    r = 2 if sigma <= 1.5 else int(math.ceil(2.0 * sigma))
     t = torch.arange(-r, r + 1, dtype=torch.float32)
     k = torch.exp(-0.5 * (t / sigma) ** 2)
     k = k / k.sum()
@@ -154,8 +155,10 @@ def _blur(x, sigma):
                     k.view(1, 1, -1, 1).repeat(c, 1, 1, 1), groups=c)
 
 
-def colour(x, g, strength=1.0):
-    """Heavy photometric jitter on x float N3HW in [0,1]; per sample, seeded by g."""
+def colour(x, g, strength=1.0, blur=(0.3, 1.5)):
+    """Heavy photometric jitter on x float N3HW in [0,1]; per sample, seeded by g. blur:
+    (probability, largest sigma in px); a strong blur hides the joint pattern of tiles, blocks
+    and panels, which differs between the styles, so the net leans on shape and layout."""
     n = x.shape[0]
     out = []
     for i in range(n):
@@ -182,12 +185,30 @@ def colour(x, g, strength=1.0):
             xi = _gray(xi).repeat(1, 3, 1, 1)
         if r[8] < 0.1 * strength:  # inversion
             xi = 1.0 - xi
-        if r[9] < 0.3:  # blur
-            xi = _blur(xi, _u(g, 1, 0.4, 1.5).item())
+        if r[9] < blur[0]:  # blur
+            xi = _blur(xi, _u(g, 1, 0.4, blur[1]).item())
         if r[10] < 0.5:  # noise
             sigma = _u(g, 1, 0.0, 0.06).item()
             xi = xi + sigma * torch.randn(xi.shape, generator=g)
         out.append(xi.clamp(0, 1))
+    return torch.cat(out)
+
+
+def class_colour(x, y, g, prob, k=8):
+    """With probability `prob` per sample, recolours each class on its own (per-channel gain,
+    brightness, saturation, drawn per class id < k): style B gives every class another palette,
+    so the net must not learn which colour goes with which class. x float N3HW in [0,1]."""
+    out = []
+    for i in range(x.shape[0]):
+        xi = x[i:i + 1]
+        if torch.rand(1, generator=g).item() < prob:
+            yi = y[i:i + 1].clamp(max=k - 1)  # IGNORE shares the last, unused slot
+            gain = _u(g, 3 * k, 0.6, 1.5).view(k, 3) * _u(g, k, 0.7, 1.3).view(k, 1)
+            sat = _u(g, k, 0.3, 1.6)
+            gr = _gray(xi)
+            xi = gr + (xi - gr) * sat[yi][:, None]
+            xi = (xi * gain[yi].permute(0, 3, 1, 2)).clamp(0, 1)
+        out.append(xi)
     return torch.cat(out)
 
 
@@ -217,7 +238,9 @@ class _EpochBatches(torch.utils.data.Dataset):
         if o.augment:
             g = torch.Generator().manual_seed(_batch_seed(o.seed, self.epoch, b))
             x, y = geometric(x, y, o.out_size, g, o.crop_area)
-            x = colour(x, g, o.colour_strength)
+            if o.class_colour > 0:
+                x = class_colour(x, y, g, o.class_colour)
+            x = colour(x, g, o.colour_strength, o.blur)
         elif tuple(x.shape[2:]) != tuple(o.out_size):
             x = F.interpolate(x, size=o.out_size, mode="bilinear", align_corners=False,
                               antialias=True)
@@ -230,8 +253,10 @@ class Batches:
     in `workers` background processes (0: in the caller) so augmentation overlaps training."""
 
     def __init__(self, rgb, lab, batch, seed, out_size, mean, std, augment=True,
-                 crop_area=(0.25, 1.0), workers=1, colour_strength=1.0):
-        self.rgb, self.lab, self.colour_strength = rgb, lab, colour_strength
+                 crop_area=(0.25, 1.0), workers=1, colour_strength=1.0, blur=(0.3, 1.5),
+                 class_colour=0.0):
+        self.class_colour = class_colour
+        self.rgb, self.lab, self.colour_strength, self.blur = rgb, lab, colour_strength, blur
         self.batch, self.out_size, self.mean, self.std = batch, out_size, mean, std
         self.augment, self.crop_area, self.seed, self.workers = augment, crop_area, seed, workers
         self.epoch = 0

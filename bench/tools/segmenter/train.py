@@ -9,7 +9,7 @@ the last finished stage when the checkpoint's recipe matches the config):
     shipped scenes/shipyard; it is regenerated too, the generator is byte-deterministic), each with
     a run.yaml copied from base_run;
  2. datasets: `nbv-bench dataset WORK/scenes/sS/run.yaml --views N --style A|B --seed D --out ..`;
- 3. training (CPU, torch.set_num_threads(2), torch.manual_seed(seed), seeded batch order and
+ 3. training (CPU, `threads` compute threads, torch.manual_seed(seed), seeded batch order and
     augmentation): stages of (input size, epochs, batch, lr) with AdamW and a poly learning rate,
     cross-entropy (eq. 4) on the main head plus aux_weight x the two auxiliary context heads;
  4. export to ONNX + sidecars (export.py), evaluation on the test sets (evaluate.py), and
@@ -94,7 +94,24 @@ def _recipe(cfg):
                                 "weight_decay")}
 
 
-def train(cfg, rgb, lab, ckpt_path):
+def stage_specs(cfg, si):
+    """Training datasets of stage si: the base `train` list plus every `add_train` list of the
+    stages up to si (data added later in the recipe keeps the earlier stages reproducible)."""
+    specs = list(cfg["train"])
+    for st in cfg["stages"][:si + 1]:
+        specs += st.get("add_train", [])
+    return specs
+
+
+def load_train(cfg, specs):
+    parts = [data.load(dataset_dir(cfg["work"], s), cfg["classes"]) for s in specs]
+    rgb = np.concatenate([p[0] for p in parts])
+    lab = np.concatenate([p[1] for p in parts])
+    log("train images %d from %d dataset(s)" % (len(rgb), len(specs)))
+    return rgb, lab
+
+
+def train(cfg, ckpt_path):
     """Runs cfg's stages; saves a checkpoint after each one and resumes from it when its recipe
     and finished stages match the config (so appending a stage trains only that stage)."""
     torch.manual_seed(cfg["seed"])
@@ -116,15 +133,22 @@ def train(cfg, rgb, lab, ckpt_path):
             history, done, before = ckpt["history"], n, ckpt["train_seconds"]
             log("resuming after %d finished stage(s) from %s" % (n, ckpt_path))
     t0 = time.time() - before
+    loaded_specs, rgb, lab = None, None, None
     for si, st in enumerate(cfg["stages"]):
         if si < done:
             continue
         if st.get("reset_optimizer"):
             opt = new_opt()
+        if loaded_specs != stage_specs(cfg, si):
+            rgb = lab = None  # free the old arrays before loading the larger set
+            loaded_specs = stage_specs(cfg, si)
+            rgb, lab = load_train(cfg, loaded_specs)
         batches = data.Batches(rgb, lab, st["batch"], cfg["seed"] * 1000 + si, tuple(st["size"]),
                                cfg["mean"], cfg["std"], crop_area=tuple(st["crop_area"]),
                                workers=cfg.get("workers", 1),
-                               colour_strength=st.get("colour_strength", 1.0))
+                               colour_strength=st.get("colour_strength", 1.0),
+                               blur=tuple(st.get("blur", (0.3, 1.5))),
+                               class_colour=st.get("class_colour", 0.0))
         # Optional per-class loss weights (e.g. to lift the rare Unknown class).
         weight = torch.tensor(st["class_weight"]) if st.get("class_weight") else None
 
@@ -182,15 +206,13 @@ def main():
     torch.set_num_threads(cfg.get("threads", 1))
     os.makedirs(cfg["work"], exist_ok=True)
 
-    train_dirs = [make_dataset(cfg, s) for s in cfg["train"]]
+    all_train = stage_specs(cfg, len(cfg["stages"]) - 1)
+    for s in all_train:
+        make_dataset(cfg, s)
     test_dirs = [make_dataset(cfg, s) for s in cfg["test"]]
     if args.data_only:
         return
-
-    parts = [data.load(d, cfg["classes"]) for d in train_dirs]
-    rgb = np.concatenate([p[0] for p in parts])
-    lab = np.concatenate([p[1] for p in parts])
-    log("train images %d from %s" % (len(rgb), train_dirs))
+    train_images = sum(len(data.image_names(dataset_dir(cfg["work"], s))) for s in all_train)
 
     ckpt_path = os.path.join(cfg["work"], "checkpoint.pt")
     if args.skip_train:
@@ -199,7 +221,7 @@ def main():
         model.load_state_dict(ckpt["state_dict"])
         history, seconds = ckpt["history"], ckpt["train_seconds"]
     else:
-        model, history, seconds = train(cfg, rgb, lab, ckpt_path)
+        model, history, seconds = train(cfg, ckpt_path)
     model.eval()
 
     out_dir = rooted(cfg["out"])
@@ -212,7 +234,9 @@ def main():
         s["images"] = len(names)
         results[spec["name"]] = s
         log(evaluate.format_scores(spec["name"], s))
-    info = {"config": cfg, "train_images": int(len(rgb)), "train_seconds": seconds,
+    info = {"config": cfg, "train_images": int(train_images),
+            "stage_images": [sum(len(data.image_names(dataset_dir(cfg["work"], s)))
+                                 for s in stage_specs(cfg, si)) for si in range(len(cfg["stages"]))], "train_seconds": seconds,
             "history": history, "params": count_params(model),
             "onnx": os.path.relpath(onnx_path, ROOT),
             "onnx_bytes": os.path.getsize(onnx_path), "sha256": digest, "results": results,
