@@ -23,8 +23,7 @@ struct RunArgs {
 };
 
 int runCommand(const RunArgs& a, const Common& common) {
-  std::vector<Override> overrides;
-  for (const auto& s : a.sets) overrides.push_back(parseOverride(s));
+  std::vector<Override> overrides = parseOverrides(a.sets);
   if (a.seed >= 0) overrides.push_back({"seed", std::to_string(a.seed)});
   if (a.steps >= 0) overrides.push_back({"steps", std::to_string(a.steps)});
   const RunConfig config = loadRunConfig(a.config, overrides);

@@ -191,9 +191,7 @@ void printTable(const ClassSet& classes, const ConfusionMatrix& m, const Segment
 }
 
 int segevalCommand(const SegevalArgs& a, const Common& common) {
-  std::vector<Override> overrides;
-  for (const auto& s : a.sets) overrides.push_back(parseOverride(s));
-  const RunConfig config = loadRunConfig(a.config, overrides);
+  const RunConfig config = loadRunConfig(a.config, parseOverrides(a.sets));
   const SceneDescription scene = loadScene(config.scene_path);
   const ClassSet& classes = scene.classes;
   const DatasetInfo data = readDatasetInfo(a.data);

@@ -7,14 +7,11 @@
 namespace nbv::cli {
 
 RenderSetup loadRenderSetup(const std::string& config_path, const std::vector<std::string>& sets) {
-  std::vector<Override> overrides;
-  for (const auto& s : sets) overrides.push_back(parseOverride(s));
   RenderSetup s;
-  s.config = loadRunConfig(config_path, overrides);
+  s.config = loadRunConfig(config_path, parseOverrides(sets));
   s.world = std::make_unique<World>(s.config.scene_path, s.config.map_resolution);
-  s.embree = std::make_unique<EmbreeScene>(s.world->scene());
-  s.checker = std::make_unique<PoseChecker>(s.world->scene(), s.world->referee(), *s.embree,
-                                            s.config.uav.radius);
+  s.checker = std::make_unique<PoseChecker>(s.world->scene(), s.world->referee(),
+                                            s.world->embree(), s.config.uav.radius);
   return s;
 }
 

@@ -17,7 +17,6 @@ namespace nbv::cli {
 struct RenderSetup {
   RunConfig config;
   std::unique_ptr<World> world;
-  std::unique_ptr<EmbreeScene> embree;  // for the checker's inside test; World keeps its own
   std::unique_ptr<PoseChecker> checker;
 };
 

@@ -11,6 +11,7 @@
 #include <mutex>
 
 #include "loop/run_config.h"
+#include "loop/run_manifest.h"
 #include "loop/staged_folder.h"
 #include "metrics/atomic_file.h"
 #include "metrics/json_file.h"
@@ -32,17 +33,6 @@ nlohmann::json matrixJson(const Transform& t) {
   return rows;
 }
 
-nlohmann::json intrinsicsJson(const CameraIntrinsics& k) {
-  return {{"width", k.width},
-          {"height", k.height},
-          {"fx", k.fx},
-          {"fy", k.fy},
-          {"cx", k.cx},
-          {"cy", k.cy},
-          {"min_range", k.min_range},
-          {"max_range", k.max_range}};
-}
-
 nlohmann::json classesJson(const SceneDescription& scene) {
   return {{"classes", scene.classes.names},
           {"pivot", scene.classes.pivot},
@@ -56,15 +46,6 @@ RenderOptions renderOptions(const ImageOutput& out, std::uint64_t seed) {
   options.appearance = Appearance::make(out.style, seed);
   options.appearance.shadows = out.shadows;
   return options;
-}
-
-void writeFrameImages(const std::string& base, const std::string& rgb, const std::string& label,
-                      const std::string& label_colour, const std::string& depth, const Frame& f,
-                      const SceneDescription& scene) {
-  writeRgbPng(base + rgb, f);
-  writeLabelIdPng(base + label, f);
-  writeLabelPalettePng(base + label_colour, f, scene.class_colours);
-  writeDepthPng(base + depth, f);
 }
 
 std::string fixed(double v, int decimals) {
@@ -130,8 +111,7 @@ nlohmann::json writeRenderFolder(const ImageOutput& out, const Renderer& rendere
   for (std::size_t i = 0; i < frames.size(); ++i) {
     const Camera& cam = rig.cameras[i];
     const std::string& n = cam.name;
-    writeFrameImages(base, n + "_rgb.png", n + "_label.png", n + "_label_color.png",
-                     n + "_depth.png", frames[i], scene);
+    writeFrameImages(framePaths(base + n), frames[i], scene.class_colours);
     nlohmann::json pixels;
     const auto counts = labelCounts(frames[i], scene.classes.size());
     for (int c = 0; c < scene.classes.size(); ++c) pixels[scene.classes.names[c]] = counts[c];
@@ -179,10 +159,9 @@ void writeDataset(const ImageOutput& out, const Renderer& renderer, const SceneD
     for (std::size_t c = 0; c < frames.size(); ++c) {
       const std::string stem = imageStem(v, rig.cameras[c].name);
       const std::string png = stem + ".png";
-      writeRgbPng((root / "rgb" / png).string(), frames[c]);
-      writeLabelIdPng((root / "labels" / png).string(), frames[c]);
-      writeLabelPalettePng((root / "labels_color" / png).string(), frames[c], scene.class_colours);
-      writeDepthPng((root / "depth" / png).string(), frames[c]);
+      writeFrameImages({(root / "rgb" / png).string(), (root / "labels" / png).string(),
+                        (root / "labels_color" / png).string(), (root / "depth" / png).string()},
+                       frames[c], scene.class_colours);
       std::string line = stem + "," + std::to_string(v) + "," + rig.cameras[c].name + "," +
                          fixed(pose.position.x(), 3) + "," + fixed(pose.position.y(), 3) + "," +
                          fixed(pose.position.z(), 3) + "," + fixed(pose.yaw / kDeg, 2);

@@ -36,17 +36,16 @@ double wrapAngle(double a) {
   return a;
 }
 
-// images/step0007_front_rgb.png, _label.png (palette), _depth.png (16-bit mm) per camera.
+// images/step0007_front_rgb.png, _label.png (raw ids), _label_color.png, _depth.png (16-bit mm)
+// per camera: the same four images as `nbv-bench render`.
 void writeImages(const fs::path& dir, int step, const Rig& rig, const std::vector<Frame>& frames,
                  const std::vector<Eigen::Vector3f>& colours) {
   fs::create_directories(dir);
   char prefix[32];
   std::snprintf(prefix, sizeof(prefix), "step%04d_", step);
   for (std::size_t ci = 0; ci < frames.size(); ++ci) {
-    const std::string base = (dir / (prefix + rig.cameras[ci].name)).string();
-    writeRgbPng(base + "_rgb.png", frames[ci]);
-    writeLabelPalettePng(base + "_label.png", frames[ci], colours);
-    writeDepthPng(base + "_depth.png", frames[ci]);
+    writeFrameImages(framePaths((dir / (prefix + rig.cameras[ci].name)).string()), frames[ci],
+                     colours);
   }
 }
 

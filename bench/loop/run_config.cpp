@@ -125,6 +125,12 @@ Override parseOverride(const std::string& text) {
   return {text.substr(0, eq), text.substr(eq + 1)};
 }
 
+std::vector<Override> parseOverrides(const std::vector<std::string>& texts) {
+  std::vector<Override> out;
+  for (const auto& t : texts) out.push_back(parseOverride(t));
+  return out;
+}
+
 RunConfig loadRunConfig(const std::string& path, const std::vector<Override>& overrides) {
   if (!fs::is_regular_file(path)) throw ConfigError(path + ": no such config file");
   YAML::Node root;

@@ -68,5 +68,7 @@ RunConfig loadRunConfig(const std::string& path, const std::vector<Override>& ov
 
 // Parses "key=value"; throws ConfigError naming the argument when malformed.
 Override parseOverride(const std::string& text);
+// Every `--set` argument, in order.
+std::vector<Override> parseOverrides(const std::vector<std::string>& texts);
 
 }  // namespace nbv

@@ -2,12 +2,11 @@
 
 #include <unistd.h>
 
-#include "nbv_git_sha.h"
-
 #include <chrono>
 #include <ctime>
 
 #include "metrics/json_file.h"
+#include "nbv_git_sha.h"
 
 namespace nbv {
 namespace {
@@ -45,20 +44,13 @@ nlohmann::json textToJson(const std::string& text) {
 nlohmann::json rigJson(const Rig& rig) {
   nlohmann::json cams = nlohmann::json::array();
   for (const auto& cam : rig.cameras) {
-    const auto& k = cam.intrinsics;
     const Vec3 t = cam.body_T_camera.translation();
     const Eigen::Quaterniond q(cam.body_T_camera.rotation());
-    cams.push_back({{"name", cam.name},
-                    {"width", k.width},
-                    {"height", k.height},
-                    {"fx", k.fx},
-                    {"fy", k.fy},
-                    {"cx", k.cx},
-                    {"cy", k.cy},
-                    {"min_range", k.min_range},
-                    {"max_range", k.max_range},
-                    {"position", {t.x(), t.y(), t.z()}},
-                    {"quaternion_wxyz", {q.w(), q.x(), q.y(), q.z()}}});
+    nlohmann::json c = intrinsicsJson(cam.intrinsics);
+    c["name"] = cam.name;
+    c["position"] = {t.x(), t.y(), t.z()};
+    c["quaternion_wxyz"] = {q.w(), q.x(), q.y(), q.z()};
+    cams.push_back(std::move(c));
   }
   return {{"name", rig.name}, {"cameras", cams}};
 }
@@ -69,9 +61,21 @@ double last(const Table& t, const std::string& column) {
 
 }  // namespace
 
+nlohmann::json intrinsicsJson(const CameraIntrinsics& k) {
+  return {{"width", k.width},
+          {"height", k.height},
+          {"fx", k.fx},
+          {"fy", k.fy},
+          {"cx", k.cx},
+          {"cy", k.cy},
+          {"min_range", k.min_range},
+          {"max_range", k.max_range}};
+}
+
 std::string columnName(const std::string& name) {
   std::string out;
-  for (char c : name) out += std::isalnum(static_cast<unsigned char>(c)) ? char(std::tolower(c)) : '_';
+  for (char c : name)
+    out += std::isalnum(static_cast<unsigned char>(c)) ? char(std::tolower(c)) : '_';
   return out;
 }
 
@@ -84,7 +88,8 @@ PluginUse describePlugin(const PluginRegistry& registry, const std::string& kind
 }
 
 nlohmann::json buildManifest(const RunConfig& config, const SceneDescription& scene,
-                             const std::vector<PluginUse>& plugins, const std::string& command_line) {
+                             const std::vector<PluginUse>& plugins,
+                             const std::string& command_line) {
   nlohmann::json m;
   m["tool"] = "nbv-bench";
   m["version"] = NBV_VERSION;
@@ -103,10 +108,14 @@ nlohmann::json buildManifest(const RunConfig& config, const SceneDescription& sc
                 {"triangles", scene.triangleCount()},
                 {"classes", scene.classes.names},
                 {"pivot", scene.classes.names.at(scene.classes.pivot)},
-                {"workspace_min", {scene.workspace.min.x(), scene.workspace.min.y(), scene.workspace.min.z()}},
-                {"workspace_max", {scene.workspace.max.x(), scene.workspace.max.y(), scene.workspace.max.z()}},
-                {"assessment_min", {scene.assessment.min.x(), scene.assessment.min.y(), scene.assessment.min.z()}},
-                {"assessment_max", {scene.assessment.max.x(), scene.assessment.max.y(), scene.assessment.max.z()}}};
+                {"workspace_min",
+                 {scene.workspace.min.x(), scene.workspace.min.y(), scene.workspace.min.z()}},
+                {"workspace_max",
+                 {scene.workspace.max.x(), scene.workspace.max.y(), scene.workspace.max.z()}},
+                {"assessment_min",
+                 {scene.assessment.min.x(), scene.assessment.min.y(), scene.assessment.min.z()}},
+                {"assessment_max",
+                 {scene.assessment.max.x(), scene.assessment.max.y(), scene.assessment.max.z()}}};
   m["rig"] = rigJson(config.rig);
   nlohmann::json pj = nlohmann::json::object();
   for (const auto& p : plugins)

@@ -27,6 +27,9 @@ struct PluginUse {
 // Column-friendly class or key name: "Harbor wall" -> "harbor_wall".
 std::string columnName(const std::string& name);
 
+// A camera's image size, pinhole parameters and range, as JSON (manifest, render.json).
+nlohmann::json intrinsicsJson(const CameraIntrinsics& k);
+
 PluginUse describePlugin(const PluginRegistry& registry, const std::string& kind,
                          const PluginConfig& config);
 

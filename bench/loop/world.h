@@ -18,6 +18,7 @@ class World {
   World(const std::string& scene_path, double map_resolution);
 
   const SceneDescription& scene() const { return scene_; }
+  const EmbreeScene& embree() const { return *embree_; }
   const Renderer& renderer() const { return *renderer_; }
   const BulletWorld& referee() const { return *bullet_; }
   const SurfaceVoxels& surface() const { return surface_; }

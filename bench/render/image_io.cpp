@@ -74,4 +74,17 @@ void writeDepthPng(const std::string& path, const Frame& frame) {
   writePng(path, mm);
 }
 
+FrameImagePaths framePaths(const std::string& prefix) {
+  return {prefix + "_rgb.png", prefix + "_label.png", prefix + "_label_color.png",
+          prefix + "_depth.png"};
+}
+
+void writeFrameImages(const FrameImagePaths& paths, const Frame& frame,
+                      const std::vector<Eigen::Vector3f>& colours) {
+  writeRgbPng(paths.rgb, frame);
+  writeLabelIdPng(paths.label, frame);
+  writeLabelPalettePng(paths.label_color, frame, colours);
+  writeDepthPng(paths.depth, frame);
+}
+
 }  // namespace nbv

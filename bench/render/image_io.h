@@ -20,4 +20,14 @@ void writeLabelIdPng(const std::string& path, const Frame& frame);
 // Depth as 16-bit millimetres, 0 = no return; depths beyond 65.535 m saturate.
 void writeDepthPng(const std::string& path, const Frame& frame);
 
+// Where a frame's four images go.
+struct FrameImagePaths {
+  std::string rgb, label, label_color, depth;
+};
+// <prefix>_rgb.png, <prefix>_label.png, <prefix>_label_color.png, <prefix>_depth.png.
+FrameImagePaths framePaths(const std::string& prefix);
+// RGB, raw label ids, the label palette (colours[c] per class) and 16-bit depth.
+void writeFrameImages(const FrameImagePaths& paths, const Frame& frame,
+                      const std::vector<Eigen::Vector3f>& colours);
+
 }  // namespace nbv

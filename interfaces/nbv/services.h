@@ -116,6 +116,25 @@ class NBV_SDK_API CollisionChecker {
   virtual bool segmentFree(const Vec3& a, const Vec3& b, const CollisionOptions& options) const = 0;
 };
 
+// The options a planner starts a step with: the UAV sphere, unknown space blocked. Unknown space
+// counts as blocked, so at the start (and whenever the UAV's own surroundings are not known free,
+// e.g. under a rig with no downward camera) nothing could move; only then is unknown space within
+// `bubble_radius` of the UAV treated as free. `bubble` says whether that was needed.
+inline CollisionOptions planningCollisionOptions(const CollisionChecker& checker,
+                                                 const Vec3& position, double radius,
+                                                 double bubble_radius, bool* bubble = nullptr) {
+  CollisionOptions o;
+  o.radius = radius;
+  o.unknown_is_obstacle = true;
+  const bool need = !checker.pointFree(position, o);
+  if (need) {
+    o.bubble_centre = position;
+    o.bubble_radius = bubble_radius;
+  }
+  if (bubble) *bubble = need;
+  return o;
+}
+
 struct ViewGainOptions {
   double max_range = 0.0;  // metres; 0 = each camera's own max range
 };

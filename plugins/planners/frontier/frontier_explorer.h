@@ -75,16 +75,8 @@ class Explorer {
     stats_ = {};
     visited_.clear();
 
-    collision_ = CollisionOptions{};
-    collision_.radius = settings_.uav_radius;
-    collision_.unknown_is_obstacle = true;
-    // As rrt_nbv: only when the UAV's own surroundings are not known free (the first step) does
-    // unknown space within bubble_radius count as free.
-    bubble_ = !services_.collision->pointFree(current.position, collision_);
-    if (bubble_) {
-      collision_.bubble_centre = current.position;
-      collision_.bubble_radius = settings_.bubble_radius;
-    }
+    collision_ = planningCollisionOptions(*services_.collision, current.position,
+                                          settings_.uav_radius, settings_.bubble_radius, &bubble_);
 
     const double reach = settings_.uav_radius + checkerMargin(res);
     Bounds box = ws;

@@ -62,17 +62,8 @@ class Explorer {
     attempts_ = 0;
     reinserted_ = 0;
 
-    collision_ = CollisionOptions{};
-    collision_.radius = settings_.uav_radius;
-    collision_.unknown_is_obstacle = true;
-    // Unknown space counts as blocked, so at the start (and whenever the UAV's own surroundings are
-    // not known free, e.g. under a rig with no downward camera) nothing could move; only then is
-    // unknown space within bubble_radius of the UAV treated as free.
-    bubble_ = !services_.collision->pointFree(current.position, collision_);
-    if (bubble_) {
-      collision_.bubble_centre = current.position;
-      collision_.bubble_radius = settings_.bubble_radius;
-    }
+    collision_ = planningCollisionOptions(*services_.collision, current.position,
+                                          settings_.uav_radius, settings_.bubble_radius, &bubble_);
 
     // Bircher's memorized branch: the rest of the previous best branch, re-checked on the new map
     // and re-valued, so a good plan is not lost to sampling noise.
