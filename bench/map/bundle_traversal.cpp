@@ -404,16 +404,9 @@ bool markRayBundles(const KeyCoder& coder, const Eigen::Vector3f& origin,
   std::atomic<std::size_t> tests{0}, exact{0};
   tbb::parallel_for(tbb::blocked_range<std::size_t>(0, scratch.fragile.size(), 64),
                     [&](const tbb::blocked_range<std::size_t>& range) {
-                      auto mark = [&](const VoxelKey& k) {
-                        if (!grid.contains(k)) {
-                          outside.store(true, std::memory_order_relaxed);
-                          return false;
-                        }
-                        grid.mark(k);
-                        return true;
-                      };
                       for (std::size_t i = range.begin(); i < range.end(); ++i)
-                        forEachRayKey(coder, origin, ends[scratch.fragile[i]], mark);
+                        if (!markWalk(coder, origin, ends[scratch.fragile[i]], grid))
+                          outside.store(true, std::memory_order_relaxed);
                     });
   tbb::parallel_for(
       tbb::blocked_range<std::size_t>(0, scratch.bundle_start.size() - 1, 1),

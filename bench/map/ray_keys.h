@@ -62,28 +62,35 @@ bool forEachRayKey(const KeyCoder& coder, const Eigen::Vector3f& origin, const E
 
   RayStart r;
   rayStart(coder, origin, end, key_origin, r);
-  const float length = r.length;
-  const int* step = r.step;
-  double* t_max = r.t_max;
-  const double* t_delta = r.t_delta;
-  VoxelKey current = key_origin;
+  const double length = double(r.length);
+  // The crossing times stay in registers and the axis is applied with selects (adding 0.0 leaves
+  // a time exactly as it was), so a step is a short dependency chain rather than a hard-to-predict
+  // branch: the walk is the fusion's hot loop.
+  double t0 = r.t_max[0], t1 = r.t_max[1], t2 = r.t_max[2];
+  const double d0 = r.t_delta[0], d1 = r.t_delta[1], d2 = r.t_delta[2];
+  int k0 = key_origin.k[0], k1 = key_origin.k[1], k2 = key_origin.k[2];
+  const int e0 = key_end.k[0], e1 = key_end.k[1], e2 = key_end.k[2];
 
   // A ray inside the key space crosses at most 3 * 2^16 voxels; the cap only guards against
   // non-finite input looping forever.
   for (int n = 0; n < 3 * 2 * KeyCoder::kMaxValue; ++n) {
-    int dim;
-    if (t_max[0] < t_max[1])
-      dim = t_max[0] < t_max[2] ? 0 : 2;
-    else
-      dim = t_max[1] < t_max[2] ? 1 : 2;
-
-    current.k[dim] = std::uint16_t(current.k[dim] + step[dim]);
-    t_max[dim] += t_delta[dim];
-    if (current == key_end) break;
+    // OctoMap: x when t0 < t1 and t0 < t2; else y when t1 < t2; else z (ties go to y, then z).
+    const bool c01 = t0 < t1, c02 = t0 < t2, c12 = t1 < t2;
+    const bool m0 = c01 & c02, m1 = !c01 & c12, m2 = !(m0 | m1);
+    k0 += m0 ? r.step[0] : 0;
+    k1 += m1 ? r.step[1] : 0;
+    k2 += m2 ? r.step[2] : 0;
+    t0 += m0 ? d0 : 0.0;
+    t1 += m1 ? d1 : 0.0;
+    t2 += m2 ? d2 : 0.0;
+    if (std::uint16_t(k0) == e0 && std::uint16_t(k1) == e1 && std::uint16_t(k2) == e2) break;
     // Rounding can step past the end voxel without entering it; OctoMap stops once the walked
     // distance exceeds the ray length.
-    const double walked = std::min(std::min(t_max[0], t_max[1]), t_max[2]);
-    if (walked > double(length)) break;
+    if (std::min(std::min(t0, t1), t2) > length) break;
+    VoxelKey current;
+    current.k[0] = std::uint16_t(k0);
+    current.k[1] = std::uint16_t(k1);
+    current.k[2] = std::uint16_t(k2);
     if (!visit(current)) break;
   }
   return true;

@@ -68,6 +68,11 @@ struct MarkGrid {
   }
 };
 
+// Marks the voxels of one OctoMap walk origin -> end (end voxel excluded); thread-safe. False when
+// the walk leaves the grid (it stops there, so the marks are incomplete).
+bool markWalk(const KeyCoder& coder, const Eigen::Vector3f& origin, const Eigen::Vector3f& end,
+              MarkGrid& grid);
+
 // Resets `grid` around `origin` (see MarkGrid::reset) and marks the voxels each ray origin ->
 // ends[i] crosses, one OctoMap traversal per ray, rays in parallel (end voxel excluded). Returns
 // false when the box would leave the key space or a ray leaves the box (then the marks are
