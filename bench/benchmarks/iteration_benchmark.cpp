@@ -23,6 +23,7 @@
 #include "../../plugins/segmenters/oracle/oracle.h"
 #include "../../plugins/sensors/pinhole_rgbd/pinhole_rgbd.h"
 #include "bench_args.h"
+#include "loop/frame_fusion.h"
 #include "loop/world.h"
 #include "map/grid_view_gain.h"
 #include "map/map_collision.h"
@@ -96,55 +97,20 @@ Phases runEpisode(const std::string& scene_path, Evaluator which, int iterations
   Phases out;
   Pose pose = scene.start;
   std::vector<Frame> frames;
-  std::vector<float> probs, ranges, hit_lo, class_rows;
-  std::vector<Eigen::Vector3f> points;
+  FrameFusion fusion;
   for (int it = 0; it < iterations; ++it) {
     const auto t_it = Clock::now();
     auto t0 = Clock::now();
     world.renderer().renderRig(rig, pose, frames, render_options);
-    for (std::size_t c = 0; c < frames.size(); ++c) {
-      Rng rng(deriveSeed(1, "noise/" + std::to_string(it) + "/" + std::to_string(c)));
-      sensor.applyNoise(
-          rig.cameras[c],
-          ImageView<float>{frames[c].depth.data(), frames[c].width, frames[c].height, 1}, rng);
-    }
+    applyRigNoise(sensor, rig, 1, it, frames);
     out.render.push_back(msSince(t0));
     double segment_ms = 0.0, fuse_ms = 0.0;
     for (std::size_t c = 0; c < frames.size(); ++c) {
-      const Frame& f = frames[c];
-      const Camera& cam = rig.cameras[c];
-      const std::size_t npx = std::size_t(f.width) * f.height;
       t0 = Clock::now();
-      probs.assign(npx * std::size_t(k_n), 0.0f);
-      SegmenterInput in;
-      in.camera = &cam;
-      in.depth = {f.depth.data(), f.width, f.height, 1};
-      in.labels = {f.labels.data(), f.width, f.height, 1};
-      oracle.segment(in, ProbabilityImage{probs.data(), f.width, f.height, k_n});
+      fusion.segment(oracle, rig.cameras[c], frames[c], k_n);
       segment_ms += msSince(t0);
       t0 = Clock::now();
-      points.clear();
-      ranges.clear();
-      class_rows.clear();
-      for (int y = 0; y < f.height; ++y)
-        for (int x = 0; x < f.width; ++x) {
-          const std::size_t idx = std::size_t(y) * f.width + x;
-          const float d = f.depth[idx];
-          if (!(d > 0.0f)) continue;
-          const Vec3 pc = pixelRay(cam.intrinsics, x, y) * double(d);
-          points.push_back((f.world_T_camera * pc).cast<float>());
-          ranges.push_back(float(pc.norm()));
-          for (int k = 0; k < k_n; ++k) class_rows.push_back(probs[std::size_t(k) * npx + idx]);
-        }
-      hit_lo.resize(ranges.size());
-      sensor.hitLogOdds(ranges, hit_lo);
-      ScanInput scan;
-      scan.origin = f.world_T_camera.translation();
-      scan.endpoints = points;
-      scan.hit_log_odds = hit_lo;
-      scan.class_probs = class_rows;
-      scan.max_range = cam.intrinsics.max_range;
-      map.insertScan(scan, inverse);
+      fusion.fuse(map, sensor, inverse, rig.cameras[c], frames[c], 1);
       fuse_ms += msSince(t0);
     }
     out.segment.push_back(segment_ms);

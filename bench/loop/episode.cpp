@@ -7,6 +7,7 @@
 #include <ctime>
 #include <filesystem>
 
+#include "loop/frame_fusion.h"
 #include "loop/run_manifest.h"
 #include "loop/world.h"
 #include "map/map_collision.h"
@@ -165,8 +166,7 @@ nlohmann::json Episode::run(const EpisodeOptions& options) {
   trajectory.addRow({0, 0, pose.position.x(), pose.position.y(), pose.position.z(), pose.yaw, 0});
 
   std::vector<Frame> frames;
-  std::vector<float> probs, ranges, hit_lo, class_rows;
-  std::vector<Eigen::Vector3f> points;
+  FrameFusion fusion;
   CollisionOptions referee_radius;
 
   auto finish = [&](const std::string& status, const std::string& error) {
@@ -192,55 +192,19 @@ nlohmann::json Episode::run(const EpisodeOptions& options) {
       // Sense.
       auto t0 = Clock::now();
       s.world.renderer().renderRig(c.rig, pose, frames, render_options);
-      for (std::size_t ci = 0; ci < frames.size(); ++ci) {
-        Frame& f = frames[ci];
-        Rng rng(deriveSeed(c.seed, "noise/" + std::to_string(it) + "/" + std::to_string(ci)));
-        s.sensor->applyNoise(c.rig.cameras[ci], ImageView<float>{f.depth.data(), f.width, f.height, 1},
-                             rng);
-      }
+      applyRigNoise(*s.sensor, c.rig, c.seed, it, frames);
       const double render_ms = msSince(t0);
       if (c.write_images) writeImages(out / "images", it, c.rig, frames, scene.class_colours);
 
       // Segment and fuse, camera by camera.
       double segment_ms = 0.0, map_ms = 0.0;
       for (std::size_t ci = 0; ci < frames.size(); ++ci) {
-        const Frame& f = frames[ci];
-        const Camera& cam = c.rig.cameras[ci];
-        const std::size_t npx = std::size_t(f.width) * f.height;
         t0 = Clock::now();
-        probs.assign(npx * K, 0.0f);
-        SegmenterInput in;
-        in.camera = &cam;
-        if (!f.rgb.empty()) in.rgb = {f.rgb.data(), f.width, f.height, 3};
-        in.depth = {f.depth.data(), f.width, f.height, 1};
-        in.labels = {f.labels.data(), f.width, f.height, 1};
-        s.segmenter->segment(in, ProbabilityImage{probs.data(), f.width, f.height, K});
+        fusion.segment(*s.segmenter, c.rig.cameras[ci], frames[ci], K);
         segment_ms += msSince(t0);
-
         t0 = Clock::now();
-        points.clear();
-        ranges.clear();
-        class_rows.clear();
-        const int stride = c.fusion_pixel_stride;
-        for (int y = 0; y < f.height; y += stride)
-          for (int x = 0; x < f.width; x += stride) {
-            const std::size_t idx = std::size_t(y) * f.width + x;
-            const float d = f.depth[idx];
-            if (!(d > 0.0f)) continue;
-            const Vec3 pc = pixelRay(cam.intrinsics, x, y) * double(d);
-            points.push_back((f.world_T_camera * pc).cast<float>());
-            ranges.push_back(float(pc.norm()));
-            for (int k = 0; k < K; ++k) class_rows.push_back(probs[k * npx + idx]);
-          }
-        hit_lo.resize(ranges.size());
-        s.sensor->hitLogOdds(ranges, hit_lo);
-        ScanInput scan;
-        scan.origin = f.world_T_camera.translation();
-        scan.endpoints = points;
-        scan.hit_log_odds = hit_lo;
-        scan.class_probs = class_rows;
-        scan.max_range = cam.intrinsics.max_range;
-        s.map.insertScan(scan, s.inverse);
+        fusion.fuse(s.map, *s.sensor, s.inverse, c.rig.cameras[ci], frames[ci],
+                    c.fusion_pixel_stride);
         map_ms += msSince(t0);
       }
 

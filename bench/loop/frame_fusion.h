@@ -1,0 +1,39 @@
+// From rendered frames to map updates, as the loop does it every iteration (and the iteration
+// benchmark does it the same way): sensor noise per camera, the segmenter's class probabilities,
+// and the frame's returns fused into the map with the sensor's inverse model.
+#pragma once
+
+#include <nbv/segmenter.h>
+#include <nbv/sensor_model.h>
+
+#include <Eigen/Core>
+#include <cstdint>
+#include <vector>
+
+#include "map/semantic_map.h"
+#include "render/renderer.h"
+
+namespace nbv {
+
+// Adds the sensor's noise to every frame's depth; camera c of iteration `iteration` draws from
+// its own seed, so the noise does not depend on the order frames are processed.
+void applyRigNoise(const SensorModel& sensor, const Rig& rig, std::uint64_t seed, int iteration,
+                   std::vector<Frame>& frames);
+
+// Buffers reused across frames and iterations.
+class FrameFusion {
+ public:
+  // The segmenter's K x H x W class probabilities for `frame` (RGB passed when rendered).
+  void segment(Segmenter& segmenter, const Camera& camera, const Frame& frame, int num_classes);
+  // The frame's returns, every `stride`-th pixel in x and y, each with its pixel's class
+  // distribution from the last segment(), fused into the map as one scan from the camera centre.
+  void fuse(SemanticMap& map, const SensorModel& sensor, const InverseModel& inverse,
+            const Camera& camera, const Frame& frame, int stride);
+
+ private:
+  int num_classes_ = 0;
+  std::vector<float> probs_, ranges_, hit_log_odds_, class_rows_;
+  std::vector<Eigen::Vector3f> points_;
+};
+
+}  // namespace nbv
