@@ -34,6 +34,7 @@
 
 #include "../../plugins/sensors/pinhole_rgbd/pinhole_rgbd.h"
 #include "bench_args.h"
+#include "bench_timing.h"
 #include "loop/world.h"
 #include "map/log_odds.h"
 #include "map/semantic_map.h"
@@ -68,9 +69,9 @@ Setup& setup() {
   return s;
 }
 
-std::map<std::string, double>& bestSeconds() {
-  static std::map<std::string, double> m;
-  return m;
+bench_timing::BestTimes& bestSeconds() {
+  static bench_timing::BestTimes t;
+  return t;
 }
 
 // insertScan's phase times of each variant's best iteration.
@@ -152,10 +153,7 @@ using Clock = std::chrono::steady_clock;
 
 void record(const std::string& name, Clock::time_point t0, const FusionProfile* profile = nullptr) {
   const double s = std::chrono::duration<double>(Clock::now() - t0).count();
-  auto [it, fresh] = bestSeconds().emplace(name, s);
-  if (!fresh && s >= it->second) return;
-  it->second = s;
-  if (profile) bestProfiles()[name] = *profile;
+  if (bestSeconds().record(name, s) && profile) bestProfiles()[name] = *profile;
 }
 
 void insertOctomap(octomap::OcTree& tree, const std::vector<octomap::Pointcloud>& clouds,
@@ -271,11 +269,7 @@ Parity parity(const SemanticMap& map, const octomap::OcTree& tree) {
 
 void report() {
   const Setup& s = setup();
-  const auto& t = bestSeconds();
-  auto get = [&](const char* n) {
-    const auto it = t.find(n);
-    return it == t.end() ? std::numeric_limits<double>::quiet_NaN() : it->second;
-  };
+  auto get = [](const char* n) { return bestSeconds().get(n); };
   const double scans = double(s.scans.size());
   std::printf("\nscene %s: %zu scans (M3, 512x288), %zu points, %.0f points/scan\n",
               s.scene_path.c_str(), s.scans.size(), s.points, double(s.points) / scans);

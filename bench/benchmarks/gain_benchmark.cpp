@@ -28,6 +28,7 @@
 
 #include "../../plugins/gains/bircher/bircher_gain.h"
 #include "../../plugins/gains/semantic/semantic_gain.h"
+#include "bench_timing.h"
 #include "benchmark_map.h"
 #include "loop/world.h"
 #include "map/grid_view_gain.h"
@@ -83,11 +84,7 @@ BENCHMARK(BM_grid)->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_panorama)->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_reference)->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond);
 
-double threadCpuSeconds() {
-  timespec t;
-  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &t);
-  return double(t.tv_sec) + 1e-9 * double(t.tv_nsec);
-}
+using bench_timing::threadCpuSeconds;
 
 // Accuracy and the same-run ratio over all 200 poses (quick mode too: the reference's 200 poses
 // take a few seconds). Times are this thread's CPU time, so other processes on a busy machine

@@ -15,6 +15,7 @@
 #include <vector>
 
 #include "../../plugins/planners/rrt_nbv/rrt_explorer.h"
+#include "bench_timing.h"
 #include "benchmark_map.h"
 #include "map/grid_view_gain.h"
 #include "map/map_collision.h"
@@ -28,11 +29,7 @@ using namespace bench_map;  // NOLINT: the shared map fixture
 constexpr double kRunGainRange = 15.0;  // scenes/shipyard/run.yaml
 constexpr double kRunExtension = 3.0;
 
-double cpuSeconds() {
-  timespec t;
-  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &t);
-  return double(t.tv_sec) + 1e-9 * double(t.tv_nsec);
-}
+using bench_timing::threadCpuSeconds;
 
 // Services that time the calls they pass on.
 struct TimedViewGain : ViewGain {
@@ -42,9 +39,9 @@ struct TimedViewGain : ViewGain {
   explicit TimedViewGain(const ViewGain& v) : inner(v) {}
   void evaluate(const Vec3& p, std::span<const double> yaws, std::span<double> gains,
                 const ViewGainOptions& o) const override {
-    const double t0 = cpuSeconds();
+    const double t0 = threadCpuSeconds();
     inner.evaluate(p, yaws, gains, o);
-    seconds += cpuSeconds() - t0;
+    seconds += threadCpuSeconds() - t0;
     ++calls;
   }
 };
@@ -53,15 +50,15 @@ struct TimedCollision : CollisionChecker {
   mutable double seconds = 0.0;
   explicit TimedCollision(const CollisionChecker& c) : inner(c) {}
   bool pointFree(const Vec3& p, const CollisionOptions& o) const override {
-    const double t0 = cpuSeconds();
+    const double t0 = threadCpuSeconds();
     const bool free = inner.pointFree(p, o);
-    seconds += cpuSeconds() - t0;
+    seconds += threadCpuSeconds() - t0;
     return free;
   }
   bool segmentFree(const Vec3& a, const Vec3& b, const CollisionOptions& o) const override {
-    const double t0 = cpuSeconds();
+    const double t0 = threadCpuSeconds();
     const bool free = inner.segmentFree(a, b, o);
-    seconds += cpuSeconds() - t0;
+    seconds += threadCpuSeconds() - t0;
     return free;
   }
 };
@@ -109,9 +106,9 @@ PlanTimes planTimes(MakeView&& make_view, double gain_range, int plans) {
     rrt::Explorer explorer(runSettings(gain_range), services);
     PlanRequest request;
     request.current.position = startPosition(i);
-    const double t0 = cpuSeconds();
+    const double t0 = threadCpuSeconds();
     const PlanResult r = explorer.plan(request);
-    total.push_back(1e3 * (cpuSeconds() - t0));
+    total.push_back(1e3 * (threadCpuSeconds() - t0));
     gain.push_back(1e3 * timed_view.seconds);
     coll.push_back(1e3 * timed_collision.seconds);
     nodes.push_back(double(explorer.tree().size() - 1));

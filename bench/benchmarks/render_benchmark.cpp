@@ -30,6 +30,7 @@
 #include <vector>
 
 #include "bench_args.h"
+#include "bench_timing.h"
 #include "render/renderer.h"
 #include "render/rig.h"
 #include "scene/embree_scene.h"
@@ -55,27 +56,16 @@ Setup& setup() {
   return s;
 }
 
-std::map<std::string, double>& bestSeconds() {
-  static std::map<std::string, double> m;
-  return m;
-}
+using bench_timing::processCpuSeconds;
 
-// Process CPU seconds (all threads) of the fastest-CPU iteration: on a shared machine wall time
-// says how much of the cores we got, CPU time how much work the variant is.
-std::map<std::string, double>& bestCpuSeconds() {
-  static std::map<std::string, double> m;
-  return m;
+// Best wall time, and best process CPU time (all threads), per variant.
+bench_timing::BestTimes& bestWall() {
+  static bench_timing::BestTimes t;
+  return t;
 }
-
-void record(std::map<std::string, double>& best, const std::string& name, double seconds) {
-  auto [it, inserted] = best.emplace(name, seconds);
-  if (!inserted) it->second = std::min(it->second, seconds);
-}
-
-double processCpuSeconds() {
-  timespec ts{};
-  clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &ts);
-  return double(ts.tv_sec) + 1e-9 * double(ts.tv_nsec);
+bench_timing::BestTimes& bestCpu() {
+  static bench_timing::BestTimes t;
+  return t;
 }
 
 void prepare() {
@@ -165,8 +155,8 @@ void timed(benchmark::State& state, const char* name, Fn&& fn) {
     const auto t0 = std::chrono::steady_clock::now();
     fn();
     const auto t1 = std::chrono::steady_clock::now();
-    record(bestSeconds(), name, std::chrono::duration<double>(t1 - t0).count());
-    record(bestCpuSeconds(), name, processCpuSeconds() - c0);
+    bestWall().record(name, std::chrono::duration<double>(t1 - t0).count());
+    bestCpu().record(name, processCpuSeconds() - c0);
   }
   state.counters["Mrays/s"] =
       benchmark::Counter(double(setup().rays) / 1e6, benchmark::Counter::kIsIterationInvariantRate);
@@ -215,12 +205,8 @@ std::size_t compare(const char* what, const std::vector<Frame>& base,
 
 void report() {
   const Setup& s = setup();
-  const auto find = [](const std::map<std::string, double>& m, const char* n) {
-    const auto it = m.find(n);
-    return it == m.end() ? std::numeric_limits<double>::quiet_NaN() : it->second;
-  };
-  const auto get = [&](const char* n) { return find(bestSeconds(), n); };
-  const auto cpu = [&](const char* n) { return find(bestCpuSeconds(), n); };
+  const auto get = [](const char* n) { return bestWall().get(n); };
+  const auto cpu = [](const char* n) { return bestCpu().get(n); };
   std::printf("\nscene %s: %zu triangles; M3 rig, %zu poses, %zu primary rays per pass\n",
               s.scene_path.c_str(), s.scene.triangleCount(), s.poses.size(), s.rays);
   for (const char* n : {"rtcIntersect1_single", "render_depth_labels", "render_rgb_shadows"})

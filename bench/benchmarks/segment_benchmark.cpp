@@ -23,6 +23,7 @@
 #include "../../plugins/segmenters/onnx/onnx_segmenter.h"
 #include "../../plugins/segmenters/oracle/oracle.h"
 #include "benchmarks/bench_args.h"
+#include "benchmarks/bench_timing.h"
 #include "loop/service_kit.h"
 
 namespace nbv {
@@ -90,11 +91,7 @@ Setup& setup() {
   return s;
 }
 
-double threadCpuSeconds() {
-  timespec t{};
-  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &t);
-  return double(t.tv_sec) + 1e-9 * double(t.tv_nsec);
-}
+using bench_timing::threadCpuSeconds;
 
 template <typename F>
 void timed(benchmark::State& state, const char* name, F&& f) {
