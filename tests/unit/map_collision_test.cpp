@@ -10,6 +10,7 @@
 #include <vector>
 
 #include "map/semantic_map.h"
+#include "map_test_scenes.h"
 
 namespace nbv {
 namespace {
@@ -21,15 +22,7 @@ class MapCollisionTest : public ::testing::Test {
     for (int iy = 0; iy <= 120; ++iy)
       for (int iz = 0; iz <= 120; ++iz)
         endpoints.emplace_back(4.2f, -3.0f + 0.05f * iy, -3.0f + 0.05f * iz);
-    const std::vector<float> hits(endpoints.size(), float(std::log(0.9 / 0.1)));
-    ScanInput scan;
-    scan.origin = Vec3(0.2, 0.2, 0.2);
-    scan.endpoints = endpoints;
-    scan.hit_log_odds = hits;
-    scan.max_range = 50.0;
-    InverseModel model;
-    model.name = "test";
-    map_.insertScan(scan, model);
+    test::insertPoints(map_, Vec3(0.2, 0.2, 0.2), endpoints, float(std::log(0.9 / 0.1)));
   }
 
   static MapConfig config() {

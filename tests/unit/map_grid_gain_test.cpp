@@ -11,6 +11,7 @@
 #include <vector>
 
 #include "map/grid_view_gain.h"
+#include "map_test_scenes.h"
 #include "map/map_collision.h"
 #include "map/reference_view_gain.h"
 #include "map/semantic_map.h"
@@ -23,24 +24,11 @@ namespace {
 
 constexpr double kRange = 4.0;
 
+using test::bodyCamera;
+using test::yawSet;
+
 Camera camera(const std::string& name, double azimuth, const Vec3& offset, double pitch = 0.0) {
-  Camera c;
-  c.name = name;
-  c.intrinsics.width = 80;
-  c.intrinsics.height = 48;
-  c.intrinsics.fx = c.intrinsics.fy = 60.0;
-  c.intrinsics.cx = 40.0;
-  c.intrinsics.cy = 24.0;
-  c.intrinsics.max_range = kRange;
-  Eigen::Matrix3d r;  // camera x right, y down, z forward -> body -y, -z, +x
-  r.col(0) = Vec3(0, -1, 0);
-  r.col(1) = Vec3(0, 0, -1);
-  r.col(2) = Vec3(1, 0, 0);
-  c.body_T_camera = Transform::Identity();
-  c.body_T_camera.linear() = Eigen::AngleAxisd(azimuth, Vec3::UnitZ()).toRotationMatrix() *
-                             Eigen::AngleAxisd(-pitch, Vec3::UnitY()).toRotationMatrix() * r;
-  c.body_T_camera.translation() = offset;
-  return c;
+  return bodyCamera(name, test::smallIntrinsics(kRange), azimuth, offset, pitch);
 }
 
 // Front, left, right and a camera pitched down, all at the body centre unless `offset` > 0.
@@ -55,12 +43,6 @@ Rig rig4(double offset) {
 }
 
 Bounds workspace() { return Bounds{Vec3(-6, -6, -2), Vec3(6, 6, 2)}; }
-
-std::vector<double> yawSet(int n) {
-  std::vector<double> yaws;
-  for (int i = 0; i < n; ++i) yaws.push_back(-std::numbers::pi + 2 * std::numbers::pi * i / n);
-  return yaws;
-}
 
 const GridVisibility kExact{0.0f, 1.0f, 1};
 
@@ -78,12 +60,7 @@ class GridGainTest : public ::testing::Test {
   // A wall at x = 2.2, a pillar at (-1.5, 1.5) and a slanted plate, scanned from two points so
   // the map has free, occupied and unknown space with shadows in several directions.
   void buildScene() {
-    std::vector<Eigen::Vector3f> endpoints;
-    for (int iy = -20; iy <= 20; ++iy)
-      for (int iz = -15; iz <= 15; ++iz) endpoints.emplace_back(2.2f, 0.1f * iy, 0.1f * iz);
-    for (int iz = -15; iz <= 15; ++iz)
-      for (int a = 0; a < 8; ++a)
-        endpoints.emplace_back(-1.5f + 0.1f * (a % 3), 1.5f + 0.1f * (a / 3), 0.1f * iz);
+    std::vector<Eigen::Vector3f> endpoints = test::wallAndPillar();
     for (int i = 0; i < 12; ++i)
       for (int j = 0; j < 12; ++j)
         endpoints.emplace_back(-2.0f + 0.1f * i, -2.5f + 0.05f * j, -0.5f + 0.1f * i);
@@ -91,15 +68,7 @@ class GridGainTest : public ::testing::Test {
     insert(Vec3(-0.7, -0.9, 0.4), endpoints);
   }
   void insert(const Vec3& origin, const std::vector<Eigen::Vector3f>& endpoints) {
-    const std::vector<float> hits(endpoints.size(), 2.0f);
-    ScanInput scan;
-    scan.origin = origin;
-    scan.endpoints = endpoints;
-    scan.hit_log_odds = hits;
-    scan.max_range = 50.0;
-    InverseModel model;
-    model.name = "test";
-    map_.insertScan(scan, model);
+    test::insertPoints(map_, origin, endpoints);
   }
 
   SemanticMap map_;

@@ -9,6 +9,7 @@
 #include <vector>
 
 #include "map/grid_view_gain.h"
+#include "map_test_scenes.h"
 #include "map/panorama_view_gain.h"
 #include "map/reference_view_gain.h"
 #include "map/semantic_map.h"
@@ -20,42 +21,11 @@ namespace {
 
 constexpr double kRange = 4.0;
 
-// A camera looking along body `forward` (horizontal), 60 x 40 degrees-ish.
-Camera camera(const std::string& name, double azimuth, const Vec3& offset) {
-  Camera c;
-  c.name = name;
-  c.intrinsics.width = 80;
-  c.intrinsics.height = 48;
-  c.intrinsics.fx = c.intrinsics.fy = 60.0;
-  c.intrinsics.cx = 40.0;
-  c.intrinsics.cy = 24.0;
-  c.intrinsics.max_range = kRange;
-  Eigen::Matrix3d r;  // camera x right, y down, z forward -> body -y, -z, +x, then turned
-  r.col(0) = Vec3(0, -1, 0);
-  r.col(1) = Vec3(0, 0, -1);
-  r.col(2) = Vec3(1, 0, 0);
-  c.body_T_camera = Transform::Identity();
-  c.body_T_camera.linear() = Eigen::AngleAxisd(azimuth, Vec3::UnitZ()).toRotationMatrix() * r;
-  c.body_T_camera.translation() = offset;
-  return c;
-}
+using test::yawSet;
 
-Rig rig3(double offset) {
-  Rig rig;
-  rig.name = "custom";
-  const double q = std::numbers::pi / 2;
-  rig.cameras = {camera("front", 0.0, Vec3(offset, 0, 0)), camera("left", q, Vec3(0, offset, 0)),
-                 camera("right", -q, Vec3(0, -offset, 0))};
-  return rig;
-}
+Rig rig3(double offset) { return test::rig3(offset, kRange); }
 
 Bounds workspace() { return Bounds{Vec3(-6, -6, -2), Vec3(6, 6, 2)}; }
-
-std::vector<double> yawSet(int n) {
-  std::vector<double> yaws;
-  for (int i = 0; i < n; ++i) yaws.push_back(-std::numbers::pi + 2 * std::numbers::pi * i / n);
-  return yaws;
-}
 
 class PanoramaGainTest : public ::testing::Test {
  protected:
@@ -71,24 +41,10 @@ class PanoramaGainTest : public ::testing::Test {
   // Occupied wall at x = 2.2 and a pillar at (-1.5, 1.5), scanned from the origin so the space in
   // front of them is known free and the space behind them unknown.
   void buildScene() {
-    std::vector<Eigen::Vector3f> endpoints;
-    for (int iy = -20; iy <= 20; ++iy)
-      for (int iz = -15; iz <= 15; ++iz) endpoints.emplace_back(2.2f, 0.1f * iy, 0.1f * iz);
-    for (int iz = -15; iz <= 15; ++iz)
-      for (int a = 0; a < 8; ++a)
-        endpoints.emplace_back(-1.5f + 0.1f * (a % 3), 1.5f + 0.1f * (a / 3), 0.1f * iz);
-    insert(Vec3(0.05, 0.02, 0.03), endpoints);
+    insert(Vec3(0.05, 0.02, 0.03), test::wallAndPillar());
   }
   void insert(const Vec3& origin, const std::vector<Eigen::Vector3f>& endpoints) {
-    const std::vector<float> hits(endpoints.size(), 2.0f);
-    ScanInput scan;
-    scan.origin = origin;
-    scan.endpoints = endpoints;
-    scan.hit_log_odds = hits;
-    scan.max_range = 50.0;
-    InverseModel model;
-    model.name = "test";
-    map_.insertScan(scan, model);
+    test::insertPoints(map_, origin, endpoints);
   }
 
   SemanticMap map_;

@@ -9,28 +9,15 @@
 
 #include "map/grid_view_gain.h"
 #include "map/semantic_map.h"
+#include "map_test_scenes.h"
 #include "plugins/gains/semantic/semantic_gain.h"
 
 namespace nbv {
 namespace {
 
 Rig frontRig() {
-  Camera c;
-  c.name = "front";
-  c.intrinsics.width = 80;
-  c.intrinsics.height = 48;
-  c.intrinsics.fx = c.intrinsics.fy = 60.0;
-  c.intrinsics.cx = 40.0;
-  c.intrinsics.cy = 24.0;
-  c.intrinsics.max_range = 4.0;
-  Eigen::Matrix3d r;
-  r.col(0) = Vec3(0, -1, 0);
-  r.col(1) = Vec3(0, 0, -1);
-  r.col(2) = Vec3(1, 0, 0);
-  c.body_T_camera = Transform::Identity();
-  c.body_T_camera.linear() = r;
   Rig rig;
-  rig.cameras = {c};
+  rig.cameras = {test::bodyCamera("front", test::smallIntrinsics(4.0))};
   return rig;
 }
 
@@ -49,16 +36,7 @@ class SemanticBiasTest : public ::testing::Test {
           for (int k = 0; k < classes_.size(); ++k)
             probs.push_back(k == (side == 0 ? vessel : wall) ? 0.5f : 0.125f);
         }
-    const std::vector<float> hits(endpoints.size(), 2.0f);
-    ScanInput scan;
-    scan.origin = position_;
-    scan.endpoints = endpoints;
-    scan.hit_log_odds = hits;
-    scan.class_probs = probs;
-    scan.max_range = 50.0;
-    InverseModel model;
-    model.name = "test";
-    map_.insertScan(scan, model);
+    test::insertPoints(map_, position_, endpoints, 2.0f, probs);
   }
   MapConfig config() const {
     MapConfig c;

@@ -11,6 +11,7 @@
 
 #include "map/semantic_map.h"
 #include "map/view_gain.h"
+#include "map_test_scenes.h"
 #include "plugins/gains/bircher/bircher_gain.h"
 
 namespace nbv {
@@ -21,23 +22,15 @@ constexpr int kStride = 4;
 constexpr double kRange = 3.0;
 
 Camera frontCamera() {
-  Camera c;
-  c.name = "front";
-  c.intrinsics.width = 64;
-  c.intrinsics.height = 48;
-  c.intrinsics.fx = c.intrinsics.fy = 40.0;
+  CameraIntrinsics k;
+  k.width = 64;
+  k.height = 48;
+  k.fx = k.fy = 40.0;
   // Off the pixel grid so no ray runs exactly along a voxel face.
-  c.intrinsics.cx = 31.7;
-  c.intrinsics.cy = 23.3;
-  c.intrinsics.max_range = kRange;
-  Eigen::Matrix3d r;  // camera x right, y down, z forward -> body -y, -z, +x
-  r.col(0) = Vec3(0, -1, 0);
-  r.col(1) = Vec3(0, 0, -1);
-  r.col(2) = Vec3(1, 0, 0);
-  c.body_T_camera = Transform::Identity();
-  c.body_T_camera.linear() = r;
-  c.body_T_camera.translation() = Vec3(0.1, 0.0, 0.05);
-  return c;
+  k.cx = 31.7;
+  k.cy = 23.3;
+  k.max_range = kRange;
+  return test::bodyCamera("front", k, 0.0, Vec3(0.1, 0.0, 0.05));
 }
 
 Rig oneCameraRig() {
@@ -137,15 +130,7 @@ class MapViewGainTest : public ::testing::Test {
     for (int iy = 0; iy <= 66; ++iy)
       for (int iz = 0; iz <= 66; ++iz)
         endpoints.emplace_back(1.8f, -3.0f + 0.1f * iy, -3.0f + 0.1f * iz);
-    const std::vector<float> hits(endpoints.size(), 2.0f);
-    ScanInput scan;
-    scan.origin = Vec3(2.5, 0.27, 0.31);
-    scan.endpoints = endpoints;
-    scan.hit_log_odds = hits;
-    scan.max_range = 50.0;
-    InverseModel model;
-    model.name = "test";
-    map_.insertScan(scan, model);
+    test::insertPoints(map_, Vec3(2.5, 0.27, 0.31), endpoints);
   }
 
   SemanticMap map_;
