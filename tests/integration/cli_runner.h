@@ -9,6 +9,7 @@
 #include <fstream>
 #include <sstream>
 #include <string>
+#include <vector>
 
 namespace nbv::test {
 
@@ -28,6 +29,46 @@ inline CliResult runCli(const std::string& args) {
   const int status = ::pclose(pipe);
   r.code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
   return r;
+}
+
+// The CI dock's run config, the scene every integration run uses.
+inline const std::string kCiDockConfig = std::string(NBV_SOURCE_DIR) + "/scenes/ci_dock/run.yaml";
+
+// A fresh (removed) path under the build tree's test_runs/ whose parent exists.
+inline std::filesystem::path scratch(const std::string& name) {
+  const std::filesystem::path p = std::filesystem::path(NBV_BINARY_DIR) / "test_runs" / name;
+  std::filesystem::remove_all(p);
+  std::filesystem::create_directories(p.parent_path());
+  return p;
+}
+
+inline int lineCount(const std::string& s) {
+  int n = 0;
+  for (char c : s) n += c == '\n';
+  return n;
+}
+
+// A CSV file (no quoting in the bench's files): the header and the rows, split at commas.
+struct Csv {
+  std::vector<std::string> header;
+  std::vector<std::vector<std::string>> rows;
+};
+
+inline std::vector<std::string> splitCsvLine(const std::string& line) {
+  std::vector<std::string> out;
+  std::stringstream ss(line);
+  std::string cell;
+  while (std::getline(ss, cell, ',')) out.push_back(cell);
+  return out;
+}
+
+inline Csv readCsv(const std::filesystem::path& p) {
+  Csv csv;
+  std::ifstream in(p);
+  std::string line;
+  if (std::getline(in, line)) csv.header = splitCsvLine(line);
+  while (std::getline(in, line)) csv.rows.push_back(splitCsvLine(line));
+  return csv;
 }
 
 inline std::string slurp(const std::filesystem::path& p) {

@@ -3,8 +3,6 @@
 // pixel counts, byte-identical repeats, and what bad arguments do.
 #include <gtest/gtest.h>
 
-#include "cli_runner.h"
-
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
@@ -12,6 +10,7 @@
 #include <opencv2/imgcodecs.hpp>
 #include <sstream>
 
+#include "cli_runner.h"
 #include "loop/run_config.h"
 #include "loop/world.h"
 
@@ -24,34 +23,10 @@ using nbv::test::runCli;
 
 using nbv::test::slurp;
 
-std::vector<std::vector<std::string>> readCsv(const fs::path& p) {
-  std::vector<std::vector<std::string>> rows;
-  std::ifstream in(p);
-  std::string line;
-  while (std::getline(in, line)) {
-    std::vector<std::string> cells;
-    std::stringstream ss(line);
-    std::string cell;
-    while (std::getline(ss, cell, ',')) cells.push_back(cell);
-    rows.push_back(cells);
-  }
-  return rows;
-}
-
-int lineCount(const std::string& s) {
-  int n = 0;
-  for (char c : s) n += c == '\n';
-  return n;
-}
-
-const std::string kConfig = std::string(NBV_SOURCE_DIR) + "/scenes/ci_dock/run.yaml";
-
-fs::path scratch(const std::string& name) {
-  const fs::path p = fs::path(NBV_BINARY_DIR) / "test_runs" / name;
-  fs::remove_all(p);
-  fs::create_directories(p.parent_path());
-  return p;
-}
+using nbv::test::lineCount;
+using nbv::test::readCsv;
+using nbv::test::scratch;
+const std::string& kConfig = nbv::test::kCiDockConfig;
 
 // The pose the CLI renders, rendered here through the same World.
 std::vector<nbv::Frame> renderHere(const nbv::Pose& pose) {
@@ -167,20 +142,20 @@ TEST(DatasetCli, ManifestImagesAndRepeatsExactly) {
   EXPECT_EQ(doc["cameras"], nlohmann::json({"front", "left", "right"}));
   EXPECT_EQ(doc["classes"], nlohmann::json({"Unknown", "Sky", "Floor", "Vessel", "Harbor wall"}));
 
-  const auto csv = readCsv(a / "manifest.csv");
-  ASSERT_EQ(csv.size(), 1u + 5u * 3u);
-  EXPECT_EQ(csv[0], (std::vector<std::string>{"image", "view", "camera", "x", "y", "z", "yaw_deg",
-                                              "px_Unknown", "px_Sky", "px_Floor", "px_Vessel",
-                                              "px_Harbor_wall"}));
-  for (std::size_t r = 1; r < csv.size(); ++r) {
-    ASSERT_EQ(csv[r].size(), csv[0].size());
+  const nbv::test::Csv csv = readCsv(a / "manifest.csv");
+  ASSERT_EQ(csv.rows.size(), 5u * 3u);
+  EXPECT_EQ(csv.header, (std::vector<std::string>{"image", "view", "camera", "x", "y", "z",
+                                                  "yaw_deg", "px_Unknown", "px_Sky", "px_Floor",
+                                                  "px_Vessel", "px_Harbor_wall"}));
+  for (const std::vector<std::string>& row : csv.rows) {
+    ASSERT_EQ(row.size(), csv.header.size());
     long sum = 0;
-    for (std::size_t c = 7; c < csv[r].size(); ++c) sum += std::stol(csv[r][c]);
-    EXPECT_EQ(sum, 512 * 288) << csv[r][0];
-    const std::string& stem = csv[r][0];
-    std::string view = csv[r][1];
+    for (std::size_t c = 7; c < row.size(); ++c) sum += std::stol(row[c]);
+    EXPECT_EQ(sum, 512 * 288) << row[0];
+    const std::string& stem = row[0];
+    std::string view = row[1];
     view.insert(0, 6 - view.size(), '0');
-    EXPECT_EQ(stem, view + "_" + csv[r][2]);
+    EXPECT_EQ(stem, view + "_" + row[2]);
     for (const char* sub : {"rgb", "labels", "labels_color", "depth"})
       EXPECT_TRUE(fs::is_regular_file(a / sub / (stem + ".png"))) << sub << "/" << stem;
     // The label image's own counts are the manifest's.
@@ -188,7 +163,7 @@ TEST(DatasetCli, ManifestImagesAndRepeatsExactly) {
         cv::imread((a / "labels" / (stem + ".png")).string(), cv::IMREAD_UNCHANGED);
     ASSERT_EQ(label.type(), CV_8UC1);
     for (int k = 0; k < 5; ++k)
-      EXPECT_EQ(cv::countNonZero(label == k), std::stoi(csv[r][7 + k])) << stem << " class " << k;
+      EXPECT_EQ(cv::countNonZero(label == k), std::stoi(row[7 + k])) << stem << " class " << k;
     EXPECT_EQ(cv::imread((a / "depth" / (stem + ".png")).string(), cv::IMREAD_UNCHANGED).type(),
               CV_16UC1);
     EXPECT_EQ(cv::imread((a / "rgb" / (stem + ".png")).string(), cv::IMREAD_UNCHANGED).type(),
@@ -226,7 +201,7 @@ TEST(DatasetCli, RefusesANonEmptyFolderWithoutForceAndReplacesItWhole) {
       runCli("-q dataset " + kConfig + " --views 1 --seed 1 --out " + out.string() + " --force")
           .code,
       0);
-  EXPECT_EQ(readCsv(out / "manifest.csv").size(), 1u + 3u) << "the old 2-view files are gone";
+  EXPECT_EQ(readCsv(out / "manifest.csv").rows.size(), 3u) << "the old 2-view files are gone";
   EXPECT_FALSE(fs::exists(out / "rgb" / "000001_front.png"));
   for (const auto& e : fs::directory_iterator(out.parent_path()))
     EXPECT_EQ(e.path().filename().string().find(".dataset_force."), std::string::npos)

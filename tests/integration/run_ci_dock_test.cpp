@@ -2,13 +2,13 @@
 // and what bad input does.
 #include <gtest/gtest.h>
 
-#include "cli_runner.h"
-
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
 #include <nlohmann/json.hpp>
 #include <sstream>
+
+#include "cli_runner.h"
 
 namespace {
 
@@ -19,43 +19,20 @@ using nbv::test::runCli;
 
 using nbv::test::slurp;
 
-struct Csv {
-  std::vector<std::string> header;
-  std::vector<std::vector<std::string>> rows;
-};
-
-Csv readCsv(const fs::path& p) {
-  Csv csv;
-  std::ifstream in(p);
-  std::string line;
-  auto split = [](const std::string& s) {
-    std::vector<std::string> out;
-    std::stringstream ss(s);
-    std::string cell;
-    while (std::getline(ss, cell, ',')) out.push_back(cell);
-    return out;
-  };
-  if (std::getline(in, line)) csv.header = split(line);
-  while (std::getline(in, line)) csv.rows.push_back(split(line));
-  return csv;
-}
-
-const std::string kConfig = std::string(NBV_SOURCE_DIR) + "/scenes/ci_dock/run.yaml";
-
-fs::path scratch(const std::string& name) {
-  const fs::path p = fs::path(NBV_BINARY_DIR) / "test_runs" / name;
-  fs::remove_all(p);
-  fs::create_directories(p.parent_path());
-  return p;
-}
+using nbv::test::Csv;
+using nbv::test::readCsv;
+using nbv::test::scratch;
+const std::string& kConfig = nbv::test::kCiDockConfig;
 
 // The acceptance run: 60 iterations at M3, twice with the same seed (one test, so the two runs
 // are made once however the tests are scheduled).
 TEST(CiDockRun, SixtyStepsAtM3AreSafeGrowTheMapAndRepeatExactly) {
   const fs::path a = scratch("ci_dock_a"), b = scratch("ci_dock_b");
-  const Result ra = runCli("-q run " + kConfig + " --steps 60 --seed 5 --set rig=M3 --out " + a.string());
+  const Result ra =
+      runCli("-q run " + kConfig + " --steps 60 --seed 5 --set rig=M3 --out " + a.string());
   ASSERT_EQ(ra.code, 0) << ra.output;
-  for (const char* f : {"manifest.json", "metrics.csv", "summary.json", "trajectory.csv", "map.ot", "map.ply"})
+  for (const char* f :
+       {"manifest.json", "metrics.csv", "summary.json", "trajectory.csv", "map.ot", "map.ply"})
     EXPECT_TRUE(fs::is_regular_file(a / f)) << f;
   const auto manifest = nlohmann::json::parse(slurp(a / "manifest.json"));
   EXPECT_EQ(manifest["status"], "completed");
@@ -76,7 +53,8 @@ TEST(CiDockRun, SixtyStepsAtM3AreSafeGrowTheMapAndRepeatExactly) {
   EXPECT_GT(summary["path_length_m"].get<double>(), 1.0) << "the UAV should have moved";
   EXPECT_GT(summary["class_coverage"]["Vessel"].get<double>(), 0.0);
 
-  const Result rb = runCli("-q run " + kConfig + " --steps 60 --seed 5 --set rig=M3 --out " + b.string());
+  const Result rb =
+      runCli("-q run " + kConfig + " --steps 60 --seed 5 --set rig=M3 --out " + b.string());
   ASSERT_EQ(rb.code, 0) << rb.output;
   const Csv y = readCsv(b / "metrics.csv");
   ASSERT_EQ(m.header, y.header);
@@ -96,7 +74,8 @@ TEST(CliErrors, UnknownConfigKeyNamesFileLineAndKey) {
   fs::create_directories(dir);
   std::ofstream(dir / "bad.yaml") << "scene: " << NBV_SOURCE_DIR << "/scenes/ci_dock/scene.yaml\n"
                                   << "steps: 2\nplaner:\n  type: rrt_nbv\n";
-  const Result r = runCli("run " + (dir / "bad.yaml").string() + " --out " + (dir / "out").string());
+  const Result r =
+      runCli("run " + (dir / "bad.yaml").string() + " --out " + (dir / "out").string());
   EXPECT_EQ(r.code, 2) << r.output;
   EXPECT_NE(r.output.find("bad.yaml:3"), std::string::npos) << r.output;
   EXPECT_NE(r.output.find("'planer'"), std::string::npos) << r.output;
@@ -132,11 +111,13 @@ TEST(CliErrors, AnExistingRunIsNotOverwrittenWithoutForce) {
 TEST(CliErrors, MissingPluginDirAndBadYamlAreBadInput) {
   const Result r = runCli("--plugin-dir /no/such/folder plugins");
   EXPECT_EQ(r.code, 2) << r.output;
-  EXPECT_NE(r.output.find("--plugin-dir /no/such/folder: no such folder"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("--plugin-dir /no/such/folder: no such folder"), std::string::npos)
+      << r.output;
   const fs::path dir = scratch("bad_yaml");
   fs::create_directories(dir);
   std::ofstream(dir / "broken.yaml") << "scene: x.yaml\nsteps: [1\n";
-  const Result y = runCli("run " + (dir / "broken.yaml").string() + " --out " + (dir / "out").string());
+  const Result y =
+      runCli("run " + (dir / "broken.yaml").string() + " --out " + (dir / "out").string());
   EXPECT_EQ(y.code, 2) << y.output;
   EXPECT_NE(y.output.find("broken.yaml:3: YAML syntax error"), std::string::npos) << y.output;
 }

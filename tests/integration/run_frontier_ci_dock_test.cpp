@@ -3,8 +3,6 @@
 // become metrics columns, and the same seed repeats the run exactly.
 #include <gtest/gtest.h>
 
-#include "cli_runner.h"
-
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
@@ -12,6 +10,8 @@
 #include <sstream>
 #include <string>
 #include <vector>
+
+#include "cli_runner.h"
 
 namespace {
 
@@ -22,22 +22,8 @@ using nbv::test::runCli;
 
 using nbv::test::slurp;
 
-std::vector<std::string> split(const std::string& line) {
-  std::vector<std::string> out;
-  std::stringstream ss(line);
-  std::string cell;
-  while (std::getline(ss, cell, ',')) out.push_back(cell);
-  return out;
-}
-
-fs::path scratch(const std::string& name) {
-  const fs::path p = fs::path(NBV_BINARY_DIR) / "test_runs" / name;
-  fs::remove_all(p);
-  fs::create_directories(p.parent_path());
-  return p;
-}
-
-const std::string kConfig = std::string(NBV_SOURCE_DIR) + "/scenes/ci_dock/run.yaml";
+using nbv::test::scratch;
+const std::string& kConfig = nbv::test::kCiDockConfig;
 
 TEST(FrontierCiDockRun, ThirtyStepsAreSafeMoveMapAndRepeatExactly) {
   const fs::path a = scratch("frontier_ci_dock_a"), b = scratch("frontier_ci_dock_b");
@@ -53,19 +39,16 @@ TEST(FrontierCiDockRun, ThirtyStepsAreSafeMoveMapAndRepeatExactly) {
   EXPECT_GT(summary["path_length_m"].get<double>(), 3.0) << summary["stop_reason"];
   EXPECT_EQ(summary["steps"].get<int>(), 30) << summary["stop_reason"];
 
-  std::ifstream in(a / "metrics.csv");
-  std::string line;
-  ASSERT_TRUE(std::getline(in, line));
-  const std::vector<std::string> header = split(line);
+  const nbv::test::Csv metrics = nbv::test::readCsv(a / "metrics.csv");
+  const std::vector<std::string>& header = metrics.header;
   std::size_t frontier_col = header.size(), occ_col = header.size();
   for (std::size_t i = 0; i < header.size(); ++i) {
     if (header[i] == "planner_frontier_voxels") frontier_col = i;
     if (header[i] == "occupied_cells") occ_col = i;
   }
-  ASSERT_LT(frontier_col, header.size()) << line;
+  ASSERT_LT(frontier_col, header.size()) << "no planner_frontier_voxels column";
   ASSERT_LT(occ_col, header.size());
-  std::vector<std::vector<std::string>> rows;
-  while (std::getline(in, line)) rows.push_back(split(line));
+  const std::vector<std::vector<std::string>>& rows = metrics.rows;
   ASSERT_EQ(rows.size(), 30u);
   EXPECT_GT(std::stod(rows.front()[frontier_col]), 0.0);
   EXPECT_GT(std::stod(rows.back()[occ_col]), std::stod(rows.front()[occ_col]));

@@ -2,8 +2,6 @@
 // scores 1 everywhere, the confusion plugin's counts do not depend on the thread count, the onnx
 // plugin runs on a dataset of another image size, and a dataset class the run lacks is bad input.
 #include <gtest/gtest.h>
-
-#include "cli_runner.h"
 #include <nbv/services.h>
 
 #include <cstdio>
@@ -12,6 +10,8 @@
 #include <fstream>
 #include <nlohmann/json.hpp>
 #include <opencv2/imgcodecs.hpp>
+
+#include "cli_runner.h"
 
 namespace {
 

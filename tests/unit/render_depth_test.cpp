@@ -7,22 +7,14 @@
 
 #include "render/renderer.h"
 #include "render/rig.h"
+#include "test_meshes.h"
 
 namespace nbv {
 namespace {
 
 constexpr int kWall = 4, kBox = 3, kSky = 1;
 
-TriangleMesh boxMesh(const Eigen::Vector3f& lo, const Eigen::Vector3f& hi, int class_id) {
-  TriangleMesh m;
-  m.class_id = class_id;
-  for (int i = 0; i < 8; ++i)
-    m.vertices.emplace_back(i & 1 ? hi.x() : lo.x(), i & 2 ? hi.y() : lo.y(),
-                            i & 4 ? hi.z() : lo.z());
-  m.triangles = {{0, 2, 3}, {0, 3, 1}, {4, 5, 7}, {4, 7, 6}, {0, 1, 5}, {0, 5, 4},
-                 {2, 6, 7}, {2, 7, 3}, {0, 4, 6}, {0, 6, 2}, {1, 3, 7}, {1, 7, 5}};
-  return m;
-}
+using test::boxMesh;
 
 // A wall (the square x = 10, |y| <= 5, |z| <= 3) and a unit box centred at (5, 0, 0).
 SceneDescription knownScene() {

@@ -9,34 +9,15 @@
 #include "render/renderer.h"
 #include "render/rig.h"
 #include "render/shading.h"
+#include "test_meshes.h"
 
 namespace nbv {
 namespace {
 
 constexpr int kUnknown = 0, kSky = 1, kFloor = 2, kVessel = 3, kWall = 4;
 
-TriangleMesh quad(const Eigen::Vector3f& a, const Eigen::Vector3f& b, const Eigen::Vector3f& c,
-                  const Eigen::Vector3f& d, int class_id, const std::string& name) {
-  TriangleMesh m;
-  m.name = name;
-  m.class_id = class_id;
-  m.vertices = {a, b, c, d};
-  m.triangles = {{0, 1, 2}, {0, 2, 3}};
-  return m;
-}
-
-TriangleMesh box(const Eigen::Vector3f& lo, const Eigen::Vector3f& hi, int class_id,
-                 const std::string& name) {
-  TriangleMesh m;
-  m.name = name;
-  m.class_id = class_id;
-  for (int i = 0; i < 8; ++i)
-    m.vertices.emplace_back(i & 1 ? hi.x() : lo.x(), i & 2 ? hi.y() : lo.y(),
-                            i & 4 ? hi.z() : lo.z());
-  m.triangles = {{0, 2, 3}, {0, 3, 1}, {4, 5, 7}, {4, 7, 6}, {0, 1, 5}, {0, 5, 4},
-                 {2, 6, 7}, {2, 7, 3}, {0, 4, 6}, {0, 6, 2}, {1, 3, 7}, {1, 7, 5}};
-  return m;
-}
+using test::boxMesh;
+using test::quadMesh;
 
 SceneDescription baseScene() {
   SceneDescription s;
@@ -51,21 +32,23 @@ SceneDescription baseScene() {
 // A 40 x 40 m floor at z = 0, optionally with a slab floating at z = 3..3.5 over |x|, |y| <= 1.
 SceneDescription floorScene(bool occluder) {
   SceneDescription s = baseScene();
-  s.meshes.push_back(quad({-20, -20, 0}, {20, -20, 0}, {20, 20, 0}, {-20, 20, 0}, kFloor, "floor"));
-  if (occluder) s.meshes.push_back(box({-1, -1, 3}, {1, 1, 3.5f}, kUnknown, "slab"));
+  s.meshes.push_back(
+      quadMesh({-20, -20, 0}, {20, -20, 0}, {20, 20, 0}, {-20, 20, 0}, kFloor, "floor"));
+  if (occluder) s.meshes.push_back(boxMesh({-1, -1, 3}, {1, 1, 3.5f}, kUnknown, "slab"));
   return s;
 }
 
 // A floor, a wall (Harbor wall), a hull-like box (Vessel), a container and a puddle.
 SceneDescription dockScene() {
   SceneDescription s = floorScene(false);
-  s.meshes.push_back(quad({30, -20, 0}, {30, 20, 0}, {30, 20, 8}, {30, -20, 8}, kWall, "walls"));
-  s.meshes.push_back(box({10, -4, 1}, {25, 4, 7}, kVessel, "vessel"));
-  TriangleMesh container = box({4, 5, 0}, {10, 7.5f, 2.6f}, kUnknown, "container_0");
+  s.meshes.push_back(
+      quadMesh({30, -20, 0}, {30, 20, 0}, {30, 20, 8}, {30, -20, 8}, kWall, "walls"));
+  s.meshes.push_back(boxMesh({10, -4, 1}, {25, 4, 7}, kVessel, "vessel"));
+  TriangleMesh container = boxMesh({4, 5, 0}, {10, 7.5f, 2.6f}, kUnknown, "container_0");
   container.colour = {0.2f, 0.4f, 0.6f};
   s.meshes.push_back(container);
   s.meshes.push_back(
-      quad({3, -3, 0.02f}, {7, -3, 0.02f}, {7, 1, 0.02f}, {3, 1, 0.02f}, kFloor, "puddles"));
+      quadMesh({3, -3, 0.02f}, {7, -3, 0.02f}, {7, 1, 0.02f}, {3, 1, 0.02f}, kFloor, "puddles"));
   return s;
 }
 
