@@ -109,21 +109,39 @@ def smoothstep(e0, e1, x):
     return t * t * (3.0 - 2.0 * t)
 
 
-def hull(x_stern, length, beam, keel_z, deck_z, stations=64, half_segments=12, p=4.0):
-    """A closed hull: superellipse sections (rounded bilge), a transom, a deck."""
+# Hull plan and profile, as fractions s of the length from the stern:
+#   width: (w, dw, ds) the half beam grows from w to w + dw over s in [0, ds] (the quarters);
+#   bow: (s0, ds) it narrows to nothing from s0 to s0 + ds;
+#   bow_keel: (s0, rise, ds) the keel rises by rise * depth from s0 to s0 + ds (the forefoot);
+#   stern_keel: (ds, rise) and by rise * depth over the last ds at the stern (the run).
+# Both values of a pair are given, not derived, so each generator's output stays bit for bit.
+CI_HULL_SHAPE = {"width": (0.8, 0.2, 0.15), "bow": (0.6, 0.4), "bow_keel": (0.75, 0.6, 0.25),
+                 "stern_keel": (0.1, 0.25)}
+
+
+def hull(x_stern, length, beam, keel_z, deck_z, stations=64, half_segments=12, p=4.0,
+         shape=CI_HULL_SHAPE):
+    """A closed hull: superellipse sections (p sets the bilge radius), a transom, a deck.
+
+    Returns the triangles and the half-beam function of s (fraction of the length from the stern).
+    """
     depth = deck_z - keel_z
+    w, dw, ws = shape["width"]
+    bow_s, bow_len = shape["bow"]
+    fore_s, fore_rise, fore_len = shape["bow_keel"]
+    run_len, run_rise = shape["stern_keel"]
 
     def half_beam(s):
-        stern = 0.8 + 0.2 * smoothstep(0.0, 0.15, s)
-        bow = 1.0 if s <= 0.6 else max(0.0, 1.0 - ((s - 0.6) / 0.4) ** 2) ** 0.6
+        stern = w + dw * smoothstep(0.0, ws, s)
+        bow = 1.0 if s <= bow_s else max(0.0, 1.0 - ((s - bow_s) / bow_len) ** 2) ** 0.6
         return 0.5 * beam * stern * bow
 
     def keel(s):
         z = keel_z
-        if s > 0.75:
-            z += 0.6 * depth * ((s - 0.75) / 0.25) ** 2
-        if s < 0.1:
-            z += 0.25 * depth * ((0.1 - s) / 0.1) ** 2
+        if s > fore_s:
+            z += fore_rise * depth * ((s - fore_s) / fore_len) ** 2
+        if s < run_len:
+            z += run_rise * depth * ((run_len - s) / run_len) ** 2
         return z
 
     sections = []
@@ -155,7 +173,7 @@ def hull(x_stern, length, beam, keel_z, deck_z, stations=64, half_segments=12, p
         tris.append((centre, stern[j], stern[j + 1]))
     tris.append((centre, stern[n - 1], stern[0]))
     # The strips above are wound with normals into the hull; turn every face outwards.
-    return [(a, c, b) for a, b, c in tris]
+    return [(a, c, b) for a, b, c in tris], half_beam
 
 
 def point_triangle_distance(p, tri):
@@ -244,7 +262,7 @@ def build(seed):
     length = 16.0 + jitter(0.3)
     beam = 4.4 + jitter(0.1)
     vessel = Mesh()
-    vessel.add("hull", hull(x_stern, length, beam, keel_z, deck_z))
+    vessel.add("hull", hull(x_stern, length, beam, keel_z, deck_z)[0])
     house_x = x_stern + 1.2 + jitter(0.2)
     vessel.add("deckhouse", box((house_x, -1.4, deck_z), (house_x + 3.2, 1.4, deck_z + 1.3)))
     meshes["vessel"] = vessel

@@ -25,7 +25,7 @@ import random
 import sys
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-from gen_ci_dock import box, check_closed, point_triangle_distance, rotate_z, smoothstep  # noqa
+from gen_ci_dock import box, check_closed, hull, point_triangle_distance, rotate_z  # noqa
 
 FLOOR_TOP = 0.1
 WALL_TOP = 8.1
@@ -97,50 +97,9 @@ def cylinder(cx, cy, z0, z1, r, n=24):
     return tris
 
 
-def hull(x_stern, length, beam, keel_z, deck_z, p, stations=360, half_segments=28):
-    """A closed hull: superellipse sections (p sets the bilge radius), a transom, a deck."""
-    depth = deck_z - keel_z
-
-    def half_beam(s):
-        stern = 0.78 + 0.22 * smoothstep(0.0, 0.18, s)
-        bow = 1.0 if s <= 0.62 else max(0.0, 1.0 - ((s - 0.62) / 0.38) ** 2) ** 0.6
-        return 0.5 * beam * stern * bow
-
-    def keel(s):
-        z = keel_z
-        if s > 0.8:
-            z += 0.55 * depth * ((s - 0.8) / 0.2) ** 2
-        if s < 0.12:
-            z += 0.35 * depth * ((0.12 - s) / 0.12) ** 2
-        return z
-
-    sections = []
-    for i in range(stations + 1):
-        s = i / stations
-        x = x_stern + s * length
-        b, zk = half_beam(s), keel(s)
-        pts = []
-        for j in range(-half_segments, half_segments + 1):
-            phi = 0.5 * math.pi * abs(j) / half_segments
-            y = math.copysign(b * math.sin(phi) ** (2.0 / p), j) if j else 0.0
-            z = deck_z - (deck_z - zk) * math.cos(phi) ** (2.0 / p)
-            pts.append((x, y, z))
-        sections.append(pts)
-    tris = []
-    n = len(sections[0])
-    for i in range(stations):
-        a, b = sections[i], sections[i + 1]
-        for j in range(n - 1):
-            tris.append((a[j], b[j], b[j + 1]))
-            tris.append((a[j], b[j + 1], a[j + 1]))
-        tris.append((a[0], a[n - 1], b[n - 1]))
-        tris.append((a[0], b[n - 1], b[0]))
-    stern = sections[0]
-    centre = (stern[0][0], 0.0, 0.5 * (deck_z + keel(0.0)))
-    for j in range(n - 1):
-        tris.append((centre, stern[j], stern[j + 1]))
-    tris.append((centre, stern[n - 1], stern[0]))
-    return [(a, c, b) for a, b, c in tris], half_beam
+# A finer, fuller hull than the CI dock's (see gen_ci_dock.hull for the keys).
+SHIPYARD_HULL_SHAPE = {"width": (0.78, 0.22, 0.18), "bow": (0.62, 0.38),
+                       "bow_keel": (0.8, 0.55, 0.2), "stern_keel": (0.12, 0.35)}
 
 
 def build(seed):
@@ -202,7 +161,8 @@ def build(seed):
     room = INNER_X1 - INNER_X0 - length
     x_stern = INNER_X0 + 12.0 + (room - 20.0) * uniform(0.2, 0.6)
     y_ship = uniform(-0.3, 0.3)
-    hull_tris, half_beam = hull(x_stern, length, beam, keel_z, deck_z, bilge_p)
+    hull_tris, half_beam = hull(x_stern, length, beam, keel_z, deck_z, stations=360,
+                                half_segments=28, p=bilge_p, shape=SHIPYARD_HULL_SHAPE)
     hull_tris = [tuple((x, y + y_ship, z) for x, y, z in t) for t in hull_tris]
     vessel = Mesh()
     vessel.add("hull", hull_tris)
