@@ -6,6 +6,7 @@
 #include <opencv2/imgproc.hpp>
 #include <sstream>
 
+#include "loop/dataset_writer.h"
 #include "loop/run_config.h"
 #include "metrics/json_file.h"
 
@@ -92,13 +93,12 @@ DatasetInfo readDatasetInfo(const std::string& dir) {
 }
 
 DatasetImage readDatasetImage(const DatasetInfo& info, std::size_t i) {
-  const fs::path dir(info.dir);
-  const std::string png = info.images.at(i) + ".png";
+  const FrameImagePaths paths = datasetImagePaths(info.dir, info.images.at(i));
   DatasetImage image;
-  const cv::Mat bgr = readPng(dir / "rgb" / png, cv::IMREAD_COLOR, CV_8UC3, info, "rgb");
+  const cv::Mat bgr = readPng(paths.rgb, cv::IMREAD_COLOR, CV_8UC3, info, "rgb");
   cv::cvtColor(bgr, image.rgb, cv::COLOR_BGR2RGB);
-  image.labels = readPng(dir / "labels" / png, cv::IMREAD_UNCHANGED, CV_8UC1, info, "label");
-  const fs::path depth = dir / "depth" / png;
+  image.labels = readPng(paths.label, cv::IMREAD_UNCHANGED, CV_8UC1, info, "label");
+  const fs::path depth = paths.depth;
   if (fs::is_regular_file(depth)) {
     const cv::Mat mm = readPng(depth, cv::IMREAD_UNCHANGED, CV_16UC1, info, "depth");
     mm.convertTo(image.depth, CV_32F, 1e-3);

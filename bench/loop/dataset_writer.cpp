@@ -81,6 +81,13 @@ std::string imageStem(int view, const std::string& camera) {
   return buf + camera;
 }
 
+FrameImagePaths datasetImagePaths(const std::string& dir, const std::string& stem) {
+  const fs::path d(dir);
+  const std::string png = stem + ".png";
+  return {(d / "rgb" / png).string(), (d / "labels" / png).string(),
+          (d / "labels_color" / png).string(), (d / "depth" / png).string()};
+}
+
 std::string pixelColumn(const std::string& class_name) {
   std::string s = "px_" + class_name;
   std::replace(s.begin(), s.end(), ' ', '_');
@@ -140,8 +147,9 @@ void writeDataset(const ImageOutput& out, const Renderer& renderer, const SceneD
                         std::to_string(k0.height));
   StagedFolder folder(out.out_dir, out.force, "dataset.json");
   const fs::path root = folder.staging();
-  for (const char* sub : {"rgb", "labels", "labels_color", "depth"})
-    fs::create_directories(root / sub);
+  const FrameImagePaths any = datasetImagePaths(root.string(), "any");
+  for (const std::string* file : {&any.rgb, &any.label, &any.label_color, &any.depth})
+    fs::create_directories(fs::path(*file).parent_path());
 
   const int K = scene.classes.size();
   const int n_views = int(views.size());
@@ -158,10 +166,7 @@ void writeDataset(const ImageOutput& out, const Renderer& renderer, const SceneD
     tbb::this_task_arena::isolate([&] { renderer.renderRig(rig, pose, frames, options); });
     for (std::size_t c = 0; c < frames.size(); ++c) {
       const std::string stem = imageStem(v, rig.cameras[c].name);
-      const std::string png = stem + ".png";
-      writeFrameImages({(root / "rgb" / png).string(), (root / "labels" / png).string(),
-                        (root / "labels_color" / png).string(), (root / "depth" / png).string()},
-                       frames[c], scene.class_colours);
+      writeFrameImages(datasetImagePaths(root.string(), stem), frames[c], scene.class_colours);
       std::string line = stem + "," + std::to_string(v) + "," + rig.cameras[c].name + "," +
                          fixed(pose.position.x(), 3) + "," + fixed(pose.position.y(), 3) + "," +
                          fixed(pose.position.z(), 3) + "," + fixed(pose.yaw / kDeg, 2);

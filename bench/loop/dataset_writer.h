@@ -14,6 +14,7 @@
 
 #include "loop/dataset_views.h"
 #include "render/appearance.h"
+#include "render/image_io.h"
 #include "render/renderer.h"
 #include "scene/scene.h"
 
@@ -28,6 +29,8 @@ std::vector<std::array<int, 3>> classPalette(const SceneDescription& scene);
 std::vector<std::size_t> labelCounts(const Frame& frame, int num_classes);
 // "000012_front": the image stem of a dataset view and camera.
 std::string imageStem(int view, const std::string& camera);
+// A dataset image's four files: DIR/rgb/<stem>.png, labels/, labels_color/, depth/.
+FrameImagePaths datasetImagePaths(const std::string& dir, const std::string& stem);
 // "Harbor wall" -> "px_Harbor_wall".
 std::string pixelColumn(const std::string& class_name);
 

@@ -17,7 +17,6 @@ void applyRigNoise(const SensorModel& sensor, const Rig& rig, std::uint64_t seed
 
 void FrameFusion::segment(Segmenter& segmenter, const Camera& camera, const Frame& frame,
                           int num_classes) {
-  num_classes_ = num_classes;
   probs_.assign(std::size_t(frame.width) * frame.height * num_classes, 0.0f);
   SegmenterInput in;
   in.camera = &camera;
@@ -30,7 +29,7 @@ void FrameFusion::segment(Segmenter& segmenter, const Camera& camera, const Fram
 void FrameFusion::fuse(SemanticMap& map, const SensorModel& sensor, const InverseModel& inverse,
                        const Camera& camera, const Frame& frame, int stride) {
   const std::size_t npx = std::size_t(frame.width) * frame.height;
-  const int K = num_classes_;
+  const int K = npx ? int(probs_.size() / npx) : 0;  // the last segment()'s class count
   points_.clear();
   ranges_.clear();
   class_rows_.clear();

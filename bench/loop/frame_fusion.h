@@ -31,7 +31,6 @@ class FrameFusion {
             const Camera& camera, const Frame& frame, int stride);
 
  private:
-  int num_classes_ = 0;
   std::vector<float> probs_, ranges_, hit_log_odds_, class_rows_;
   std::vector<Eigen::Vector3f> points_;
 };
