@@ -489,36 +489,20 @@ void GridViewGain::collect(const Vec3& position, std::span<const double> yaws,
         } else {
           float f = 0.0f;
           std::uint8_t any = 0, all = kAll;
-          if (dx) {
-            const std::size_t j = std::size_t(std::ptrdiff_t(i) + px);
-            if (!s.occupied[j]) {
-              f += float(dx) * s.fraction[j];
-              any |= s.flags[j];
-              all &= s.flags[j];
-            } else {
+          // The neighbour one step back toward the viewpoint along an axis, weighted by how far
+          // the voxel lies from the viewpoint along that axis.
+          const auto from = [&](int weight, std::size_t j) {
+            if (s.occupied[j]) {
               all = 0;
+              return;
             }
-          }
-          if (dy) {
-            const std::size_t j = std::size_t(std::ptrdiff_t(i) + py);
-            if (!s.occupied[j]) {
-              f += float(dy) * s.fraction[j];
-              any |= s.flags[j];
-              all &= s.flags[j];
-            } else {
-              all = 0;
-            }
-          }
-          if (dz) {
-            const std::size_t j = z > o[2] ? i - 1 : i + 1;
-            if (!s.occupied[j]) {
-              f += float(dz) * s.fraction[j];
-              any |= s.flags[j];
-              all &= s.flags[j];
-            } else {
-              all = 0;
-            }
-          }
+            f += float(weight) * s.fraction[j];
+            any |= s.flags[j];
+            all &= s.flags[j];
+          };
+          if (dx) from(dx, std::size_t(std::ptrdiff_t(i) + px));
+          if (dy) from(dy, std::size_t(std::ptrdiff_t(i) + py));
+          if (dz) from(dz, z > o[2] ? i - 1 : i + 1);
           s.fraction[i] = f * s.inverse[std::size_t(sum)];
           s.flags[i] = std::uint8_t((any & kAny) | (all & kAll));
         }
