@@ -2,14 +2,6 @@
 
 namespace nbv {
 
-ClassSet paperClasses() {
-  ClassSet c;
-  c.names = {"Unknown", "Sky", "Floor", "Vessel", "Harbor wall"};
-  c.pivot = 0;
-  c.sky = 1;
-  return c;
-}
-
 ServiceKit::ServiceKit(const ClassSet& classes, const Bounds& workspace, const Rig& rig,
                        const GainFunction* gain, double resolution)
     : classes_(classes),

@@ -14,9 +14,6 @@
 
 namespace nbv {
 
-// The paper's classes: Unknown (pivot), Sky, Floor, Vessel, Harbor wall.
-ClassSet paperClasses();
-
 class ServiceKit {
  public:
   // `gain` may be null; then the ViewGain service is absent (planners must cope or say so).

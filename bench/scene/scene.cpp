@@ -60,9 +60,6 @@
 namespace nbv {
 namespace {
 
-const std::vector<std::string> kDefaultClasses = {"Unknown", "Sky", "Floor", "Vessel",
-                                                  "Harbor wall"};
-
 Eigen::Vector3f defaultColour(const std::string& name, int index) {
   std::string n;
   for (unsigned char c : name) n += char(std::tolower(c));
@@ -192,7 +189,7 @@ Eigen::Matrix3d upFix(char up) {
 void readClasses(const Reader& r,
                  const std::map<std::string, std::pair<YAML::Node, YAML::Node>>& top,
                  SceneDescription& scene) {
-  scene.classes.names = kDefaultClasses;
+  scene.classes.names = paperClasses().names;
   if (auto it = top.find("classes"); it != top.end()) {
     const YAML::Node& n = it->second.second;
     if (!n.IsSequence() || n.size() == 0)

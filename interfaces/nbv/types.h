@@ -105,6 +105,16 @@ struct ClassSet {
   }
 };
 
+// The paper's classes: Unknown (the pivot, k = 0), Sky (rays that hit nothing), Floor, Vessel,
+// Harbor wall. The default class list of scenes and of tools that run without a scene.
+inline ClassSet paperClasses() {
+  ClassSet c;
+  c.names = {"Unknown", "Sky", "Floor", "Vessel", "Harbor wall"};
+  c.pivot = 0;
+  c.sky = 1;
+  return c;
+}
+
 inline constexpr int kMaxClasses = 16;
 inline constexpr std::uint8_t kNoLabel = 255;
 

@@ -84,7 +84,7 @@ TEST(BircherGain, WeightsAndThreshold) {
 
 class SemanticGainTest : public ::testing::Test {
  protected:
-  ClassSet classes = SemanticGain::paperClasses();  // Unknown, Sky, Floor, Vessel, Harbor wall
+  ClassSet classes = paperClasses();  // Unknown, Sky, Floor, Vessel, Harbor wall
   Services services() const {
     Services s;
     s.classes = &classes;

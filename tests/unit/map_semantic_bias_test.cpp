@@ -60,7 +60,7 @@ class SemanticBiasTest : public ::testing::Test {
     return {g[0], g[1]};
   }
 
-  ClassSet classes_ = SemanticGain::paperClasses();
+  ClassSet classes_ = paperClasses();
   Vec3 position_ = Vec3(0.2, 0.2, 0.2);
   SemanticMap map_;
 };

@@ -20,11 +20,9 @@ namespace {
 
 constexpr std::uint16_t kZero = KeyCoder::kMaxValue;  // key of the voxel [0, res) on an axis
 
-ClassSet paperClasses(int pivot = 0) {
-  ClassSet c;
-  c.names = {"Unknown", "Sky", "Floor", "Vessel", "Harbor wall"};
+ClassSet withPivot(int pivot) {
+  ClassSet c = paperClasses();
   c.pivot = pivot;
-  c.sky = 1;
   return c;
 }
 
@@ -155,7 +153,7 @@ TEST(MapUpdate, RepeatedScansSaturateAtTheClampBounds) {
 // n * log(p_k / p_m), floored at -clamp (the clamp is relative to the largest entry).
 TEST(MapUpdate, RepeatedSemanticObservationsGiveTheClosedFormPosterior) {
   MapConfig config;
-  config.classes = paperClasses(0);
+  config.classes = withPivot(0);
   config.semantic_clamp = 10.0f;
   SemanticMap map(config);
   OneRay ray;
@@ -204,7 +202,7 @@ TEST(MapUpdate, PivotChoiceDoesNotChangeClassProbabilities) {
   std::vector<std::vector<float>> results;
   for (int pivot : {0, 2, 4}) {
     MapConfig config;
-    config.classes = paperClasses(pivot);
+    config.classes = withPivot(pivot);
     SemanticMap map(config);
     OneRay ray;
     for (const auto& p : observations) map.insertScan(ray.scan(&p), hornung());
@@ -232,7 +230,7 @@ TEST(MapUpdate, PivotChoiceDoesNotMatterUnderClamping) {
   std::vector<std::vector<float>> results;
   for (int pivot : {0, 1, 2, 4}) {
     MapConfig config;
-    config.classes = paperClasses(pivot);
+    config.classes = withPivot(pivot);
     config.semantic_clamp = 6.0f;
     SemanticMap map(config);
     OneRay ray;
@@ -251,7 +249,7 @@ TEST(MapUpdate, PivotChoiceDoesNotMatterUnderClamping) {
 
 TEST(MapUpdate, ZeroProbabilitiesStayFinite) {
   MapConfig config;
-  config.classes = paperClasses(0);
+  config.classes = withPivot(0);
   SemanticMap map(config);
   OneRay ray;
   const std::vector<float> p{0.0f, 0.0f, 1.0f, 0.0f, 0.0f};
@@ -356,7 +354,7 @@ TEST(MapUpdate, RejectsMismatchedInput) {
   bad.resolution = 0.0;
   EXPECT_THROW(SemanticMap{bad}, std::invalid_argument);
   bad = MapConfig{};
-  bad.classes = paperClasses(7);
+  bad.classes = withPivot(7);
   EXPECT_THROW(SemanticMap{bad}, std::invalid_argument);
 }
 
@@ -482,7 +480,7 @@ TEST(MapUpdate, SurfaceComparisonAndPerVoxelQueries) {
 
 TEST(MapUpdate, NbvmapRoundTripRestoresEveryVoxel) {
   MapConfig config;
-  config.classes = paperClasses(2);
+  config.classes = withPivot(2);
   config.semantic_clamp = 7.5f;
   config.resolution = 0.25;
   SemanticMap map(config);

@@ -10,14 +10,6 @@
 namespace nbv {
 namespace {
 
-ClassSet paper() {
-  ClassSet c;
-  c.names = {"Unknown", "Sky", "Floor", "Vessel", "Harbor wall"};
-  c.pivot = 0;
-  c.sky = 1;
-  return c;
-}
-
 // Rows = true class; every row sums to 1; C[j][j] is the largest entry of each column, so the
 // argmax of the output is the drawn label. Includes exact zeros.
 const std::vector<double> kMatrix = {0.70, 0.05, 0.10, 0.15, 0.00,  //
@@ -63,7 +55,7 @@ struct Image {
 };
 
 TEST(ConfusionSegmenter, MeasuredMatrixMatchesConfiguredWithinSamplingError) {
-  const ClassSet classes = paper();
+  const ClassSet classes = paperClasses();
   const int k = classes.size();
   Services s;
   s.classes = &classes;
@@ -102,7 +94,7 @@ TEST(ConfusionSegmenter, MeasuredMatrixMatchesConfiguredWithinSamplingError) {
 }
 
 TEST(ConfusionSegmenter, EmitsTheNormalisedColumnOfTheDrawnLabel) {
-  const ClassSet classes = paper();
+  const ClassSet classes = paperClasses();
   const int k = classes.size();
   Services s;
   s.classes = &classes;
@@ -127,7 +119,7 @@ TEST(ConfusionSegmenter, EmitsTheNormalisedColumnOfTheDrawnLabel) {
 }
 
 TEST(ConfusionSegmenter, DrawsDependOnSeedAndImageNotOnTheInstance) {
-  const ClassSet classes = paper();
+  const ClassSet classes = paperClasses();
   const int k = classes.size();
   Services s;
   s.classes = &classes;
@@ -149,7 +141,7 @@ TEST(ConfusionSegmenter, DrawsDependOnSeedAndImageNotOnTheInstance) {
 }
 
 TEST(ConfusionSegmenter, DefaultIsAccuracyOnTheDiagonalAndRowsByName) {
-  const ClassSet classes = paper();
+  const ClassSet classes = paperClasses();
   Services s;
   s.classes = &classes;
   ConfusionSegmenter seg;
@@ -169,7 +161,7 @@ TEST(ConfusionSegmenter, DefaultIsAccuracyOnTheDiagonalAndRowsByName) {
 }
 
 std::string configureError(const Params& p) {
-  const ClassSet classes = paper();
+  const ClassSet classes = paperClasses();
   Services s;
   s.classes = &classes;
   ConfusionSegmenter seg;

@@ -19,9 +19,7 @@ using test::boxMesh;
 // A wall (the square x = 10, |y| <= 5, |z| <= 3) and a unit box centred at (5, 0, 0).
 SceneDescription knownScene() {
   SceneDescription s;
-  s.classes.names = {"Unknown", "Sky", "Floor", "Vessel", "Harbor wall"};
-  s.classes.pivot = 0;
-  s.classes.sky = kSky;
+  s.classes = paperClasses();
   s.class_colours = {{0.5f, 0.5f, 0.5f}, {0.2f, 0.4f, 1.0f}, {0, 0, 0}, {1, 0, 0}, {0, 1, 0}};
   TriangleMesh wall;
   wall.class_id = kWall;

@@ -21,9 +21,7 @@ using test::quadMesh;
 
 SceneDescription baseScene() {
   SceneDescription s;
-  s.classes.names = {"Unknown", "Sky", "Floor", "Vessel", "Harbor wall"};
-  s.classes.pivot = kUnknown;
-  s.classes.sky = kSky;
+  s.classes = paperClasses();
   s.class_colours = {
       {0.5f, 0.5f, 0.5f}, {0.2f, 0.4f, 1.0f}, {0.4f, 0.4f, 0.4f}, {1, 0, 0}, {0, 1, 0}};
   return s;

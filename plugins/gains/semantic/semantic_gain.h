@@ -15,17 +15,9 @@ namespace nbv {
 
 class SemanticGain : public GainFunction {
  public:
-  // The class list of the paper's experiments (eq. 24 lists them as Sky, Floor, Vessel, Harbor
-  // wall, Unknown; weights go by name, so the order does not matter).
-  static ClassSet paperClasses() {
-    ClassSet c;
-    c.names = {"Unknown", "Sky", "Floor", "Vessel", "Harbor wall"};
-    c.pivot = 0;
-    c.sky = 1;
-    return c;
-  }
-
   void configure(const Params& params, const Services& services) override {
+    // Without a run's classes, the paper's (eq. 24 lists them as Sky, Floor, Vessel, Harbor wall,
+    // Unknown; weights go by name, so the order does not matter).
     const ClassSet classes = services.classes ? *services.classes : paperClasses();
     kind_ = occupancyEntropyParam(params);
     preset_ = params.get("preset", "uniform",
