@@ -7,18 +7,22 @@
 //   octomap_exact        octomap::OcTree::insertPointCloud (discretize = false)
 //   octomap_discretized  the same with discretize = true (endpoint de-duplication; not exact)
 //   ours_hornung         SemanticMap::insertScan, OctoMap's model (exact: same keys and log-odds),
-//                        rays traced in bundles into a bit grid, in parallel (the default path)
-//   ours_hornung_rays    the same with one traversal per ray (bundle_traversal = false)
+//                        voxels decided in the camera's image into a bit grid, in parallel (the
+//                        default path, projective_traversal.h)
+//   ours_hornung_bundles the same with rays traced in bundles (bundle_traversal.h)
+//   ours_hornung_rays    the same with one traversal per ray
 //   ours_hornung_serial  the serial reference path (parallel_fusion = false)
 //   ours_gaussian_k5     the axial Gaussian model (eqs. 6-7) with K = 5 class fusion
 // At the end it prints the parity of ours_hornung with octomap_exact (free / occupied / unknown
 // per workspace voxel), points/s, ms per scan, insertScan's phase times (FusionProfile of the best
 // iteration), bytes per voxel, memory, and the lines
 //   ratio fusion_vs_octomap <x>, ratio fusion_vs_octomap_discretized <x>,
+//   ratio fusion_1thread_vs_octomap_discretized <x> (ours on one thread, like OctoMap),
 //   parity fusion_vs_octomap <fraction>.
 // `--quick` (or NBV_BENCH_QUICK=1) uses fewer poses and iterations (well under a minute).
 #include <benchmark/benchmark.h>
 #include <octomap/OcTree.h>
+#include <tbb/global_control.h>
 
 #include <algorithm>
 #include <chrono>
@@ -29,6 +33,7 @@
 #include <filesystem>
 #include <limits>
 #include <map>
+#include <memory>
 #include <string>
 #include <vector>
 
@@ -54,6 +59,7 @@ struct Scan {
   std::vector<float> ranges;
   std::vector<float> class_probs;  // points x kClasses
   double max_range = 20.0;
+  ScanProjection projection;  // the camera's image
 };
 
 struct Setup {
@@ -103,6 +109,10 @@ void prepare(bool quick) {
         Scan scan;
         scan.origin = f.world_T_camera.translation();
         scan.max_range = k.max_range;
+        scan.projection.camera_R_world = f.world_T_camera.rotation().transpose();
+        scan.projection.fx = k.fx, scan.projection.fy = k.fy;
+        scan.projection.cx = k.cx, scan.projection.cy = k.cy;
+        scan.projection.width = k.width, scan.projection.height = k.height;
         for (int y = 0; y < f.height; ++y)
           for (int x = 0; x < f.width; ++x) {
             const std::size_t idx = std::size_t(y) * f.width + x;
@@ -140,10 +150,13 @@ InverseModel hornungOf(const octomap::OcTree& tree) {
   return m;
 }
 
-MapConfig mapConfig(int classes, bool parallel = true, bool bundles = true) {
+using Traversal = MapConfig::Traversal;
+
+MapConfig mapConfig(int classes, bool parallel = true,
+                    Traversal traversal = Traversal::kProjective) {
   MapConfig c;
   c.parallel_fusion = parallel;
-  c.bundle_traversal = bundles;
+  c.traversal = traversal;
   c.resolution = kResolution;
   for (int k = 0; k < classes; ++k) c.classes.names.push_back("class" + std::to_string(k));
   return c;
@@ -195,6 +208,7 @@ void insertOurs(SemanticMap& map, const InverseModel& model, const SensorModel* 
     in.hit_log_odds = hits;
     if (gaussian) in.class_probs = scan.class_probs;
     in.max_range = scan.max_range;
+    in.projection = &scan.projection;
     map.insertScan(in, model);
   }
 }
@@ -209,21 +223,22 @@ std::unique_ptr<SensorModel> gaussianSensor() {
   return sensor;
 }
 
-void BM_Ours(benchmark::State& state, bool gaussian, bool parallel, bool bundles) {
+void BM_Ours(benchmark::State& state, const char* name, bool gaussian, bool parallel,
+             Traversal traversal, int threads) {
   const Setup& s = setup();
+  std::unique_ptr<tbb::global_control> limit;
+  if (threads > 0)
+    limit = std::make_unique<tbb::global_control>(tbb::global_control::max_allowed_parallelism,
+                                                  std::size_t(threads));
   const octomap::OcTree reference(kResolution);
   const auto sensor = gaussian ? gaussianSensor() : nullptr;
   const InverseModel model = gaussian ? sensor->inverseModel() : hornungOf(reference);
   for (auto _ : state) {
     const auto t0 = Clock::now();
-    SemanticMap map(mapConfig(gaussian ? kClasses : 0, parallel, bundles));
+    SemanticMap map(mapConfig(gaussian ? kClasses : 0, parallel, traversal));
     insertOurs(map, model, sensor.get());
     benchmark::DoNotOptimize(map.observedCount());
-    record(gaussian    ? "ours_gaussian_k5"
-           : !parallel ? "ours_hornung_serial"
-           : bundles   ? "ours_hornung"
-                       : "ours_hornung_rays",
-           t0, &map.fusionProfile());
+    record(name, t0, &map.fusionProfile());
   }
   state.counters["points_per_s"] =
       benchmark::Counter(double(s.points), benchmark::Counter::kIsIterationInvariantRate);
@@ -274,7 +289,8 @@ void report() {
   std::printf("\nscene %s: %zu scans (M3, 512x288), %zu points, %.0f points/scan\n",
               s.scene_path.c_str(), s.scans.size(), s.points, double(s.points) / scans);
   for (const char* n : {"octomap_exact", "octomap_discretized", "ours_hornung_serial",
-                        "ours_hornung_rays", "ours_hornung", "ours_gaussian_k5"})
+                        "ours_hornung_rays", "ours_hornung_bundles", "ours_hornung_1thread",
+                        "ours_hornung", "ours_gaussian_k5"})
     std::printf("%-20s %8.2f ms/scan %8.2f Mpoints/s\n", n, 1e3 * get(n) / scans,
                 double(s.points) / get(n) / 1e6);
   std::printf("phases, ms/scan: endpoints rays traverse free_update hit_update\n");
@@ -289,6 +305,13 @@ void report() {
           "", double(f.rays_traced) / f.scans, double(f.rays_fragile) / f.scans,
           double(f.bundles) / f.scans, double(f.bundle_tests) / f.scans,
           double(f.exact_ties) / f.scans);
+    if (f.boxes > 0)
+      std::printf(
+          "%-20s per scan: %.0f rays traced (%.0f fragile), %.0f boxes, %.0f voxels and %.0f "
+          "ray tests by the exact rule, %.0f exact ties, %zu fallbacks\n",
+          "", double(f.rays_traced) / f.scans, double(f.rays_fragile) / f.scans,
+          double(f.boxes) / f.scans, double(f.voxel_tests) / f.scans,
+          double(f.ray_tests) / f.scans, double(f.exact_ties) / f.scans, f.fallbacks);
   }
 
   octomap::OcTree tree(kResolution);
@@ -332,6 +355,8 @@ void report() {
   std::printf("ratio fusion_vs_octomap %.2f\n", get("octomap_exact") / get("ours_hornung"));
   std::printf("ratio fusion_vs_octomap_discretized %.2f\n",
               get("octomap_discretized") / get("ours_hornung"));
+  std::printf("ratio fusion_1thread_vs_octomap_discretized %.2f\n",
+              get("octomap_discretized") / get("ours_hornung_1thread"));
   std::printf("parity fusion_vs_octomap %.5f\n", double(p.agree) / p.voxels);
 }
 
@@ -355,18 +380,23 @@ int main(int argc, char** argv) {
   benchmark::RegisterBenchmark("octomap_discretized", nbv::BM_Octomap, true)
       ->Iterations(iters)
       ->Unit(benchmark::kMillisecond);
-  benchmark::RegisterBenchmark("ours_hornung_serial", nbv::BM_Ours, false, false, false)
-      ->Iterations(iters)
-      ->Unit(benchmark::kMillisecond);
-  benchmark::RegisterBenchmark("ours_hornung_rays", nbv::BM_Ours, false, true, false)
-      ->Iterations(iters)
-      ->Unit(benchmark::kMillisecond);
-  benchmark::RegisterBenchmark("ours_hornung", nbv::BM_Ours, false, true, true)
-      ->Iterations(iters)
-      ->Unit(benchmark::kMillisecond);
-  benchmark::RegisterBenchmark("ours_gaussian_k5", nbv::BM_Ours, true, true, true)
-      ->Iterations(iters)
-      ->Unit(benchmark::kMillisecond);
+  using nbv::Traversal;
+  const struct {
+    const char* name;
+    bool gaussian, parallel;
+    Traversal traversal;
+    int threads;  // 0: all
+  } variants[] = {{"ours_hornung_serial", false, false, Traversal::kRays, 0},
+                  {"ours_hornung_rays", false, true, Traversal::kRays, 0},
+                  {"ours_hornung_bundles", false, true, Traversal::kBundles, 0},
+                  {"ours_hornung_1thread", false, true, Traversal::kProjective, 1},
+                  {"ours_hornung", false, true, Traversal::kProjective, 0},
+                  {"ours_gaussian_k5", true, true, Traversal::kProjective, 0}};
+  for (const auto& v : variants)
+    benchmark::RegisterBenchmark(v.name, nbv::BM_Ours, v.name, v.gaussian, v.parallel, v.traversal,
+                                 v.threads)
+        ->Iterations(iters)
+        ->Unit(benchmark::kMillisecond);
   benchmark::Initialize(&n, args.argv.data());
   benchmark::RunSpecifiedBenchmarks();
   benchmark::Shutdown();

@@ -51,6 +51,16 @@ void FrameFusion::fuse(SemanticMap& map, const SensorModel& sensor, const Invers
   scan.hit_log_odds = hit_log_odds_;
   scan.class_probs = class_rows_;
   scan.max_range = camera.intrinsics.max_range;
+  // The camera's image, so the projective traversal finds one ray per pixel (with a stride, one
+  // per stride x stride pixels: a speed hint only, the map is the same).
+  const CameraIntrinsics& k = camera.intrinsics;
+  ScanProjection projection;
+  projection.camera_R_world = frame.world_T_camera.rotation().transpose();
+  projection.fx = k.fx / stride, projection.fy = k.fy / stride;
+  projection.cx = k.cx / stride, projection.cy = k.cy / stride;
+  projection.width = (k.width + stride - 1) / stride;
+  projection.height = (k.height + stride - 1) / stride;
+  scan.projection = &projection;
   map.insertScan(scan, inverse);
 }
 

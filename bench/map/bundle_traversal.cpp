@@ -3,10 +3,6 @@
 #include <tbb/blocked_range.h>
 #include <tbb/parallel_for.h>
 
-#if defined(__SSE2__)
-#include <emmintrin.h>
-#endif
-
 #include <algorithm>
 #include <atomic>
 #include <bit>
@@ -15,29 +11,18 @@
 #include <limits>
 
 #include "map/ray_keys.h"
+#include "map/ray_times.h"
 
 namespace nbv {
 
 namespace {
 
-// End points closer than this to a face of their voxel take OctoMap's own walk: the float direction
-// misses the end point by ~1e-6 m at 20 m, so the margin is 100-fold.
-constexpr double kFaceMargin = 1e-4;
 // Direction tiles per octant side in gnomonic coordinates (|d_y|, |d_z|) / (|d_x| + |d_y| + |d_z|):
 // 1/50 is ~6 pixels of a 512-pixel-wide camera, so a tile's rays make a tube a voxel or two wide.
 constexpr int kTiles = 50;
 constexpr std::uint32_t kNoTile = ~std::uint32_t(0);
 constexpr std::uint32_t kFragile = kNoTile - 1;
 constexpr std::size_t kMaxBundle = 512;
-constexpr double kInf = std::numeric_limits<double>::infinity();
-// The walk's T(k) is a k-fold sum of positive doubles, so it lies within k * 2^-53 (relative) of
-// t0 + k td. Bounds scale t0 and td by 1 -/+ 2^-30 first, which covers that and the four roundings
-// of evaluating them for every k below 2^22 (a ray in the 16-bit key space crosses fewer than 2^18
-// planes), while staying within 2e-8 m of the true time at 20 m: only near-exact ties stay
-// undecided.
-constexpr double kWiden = 1.0 / double(1 << 30);
-constexpr double kShrink = 1.0 - kWiden, kGrow = 1.0 + kWiden;
-
 // Bounds of the members' values: times grow with t0 and td, so the smallest t0 and td give a lower
 // bound of every member's T_i(k) and the largest an upper bound; stored pre-scaled (kShrink,
 // kGrow) so a bound is one multiply-add.
@@ -47,25 +32,6 @@ struct Node {
   bool empty;
 };
 
-double timeAt(double t0, double td, int k) { return t0 + double(k) * td; }
-
-// 1: every ray of the bounds visits the state, 0: none does, -1: undecided. Entry times (the n_i-th
-// crossing, -inf when n_i = 0) must all come before exit times (the (n_i+1)-th) of the other axes,
-// and the exit time (smallest crossing ahead) must not exceed the length.
-int decide(const double el[3], const double eh[3], const double xl[3], const double xh[3],
-           double length_lo, double length_hi) {
-  bool all = true;
-  for (int i = 0; i < 3; ++i)
-    for (int j = 0; j < 3; ++j) {
-      if (i == j) continue;
-      if (el[i] > xh[j]) return 0;
-      if (!(eh[i] < xl[j])) all = false;
-    }
-  if (std::min(std::min(xl[0], xl[1]), xl[2]) > length_hi) return 0;
-  if (all && std::min(std::min(xh[0], xh[1]), xh[2]) <= length_lo) return 1;
-  return -1;
-}
-
 int decideNode(const Node& b, const int n[3]) {
   double el[3], eh[3], xl[3], xh[3];
   for (int a = 0; a < 3; ++a) xl[a] = timeAt(b.t0_lo[a], b.td_lo[a], n[a]);
@@ -73,34 +39,14 @@ int decideNode(const Node& b, const int n[3]) {
   if (std::min(std::min(xl[0], xl[1]), xl[2]) > b.length_hi) return 0;
   for (int a = 0; a < 3; ++a) {
     if (n[a] == 0) {
-      el[a] = eh[a] = -kInf;
+      el[a] = eh[a] = -kInfinity;
     } else {
       el[a] = timeAt(b.t0_lo[a], b.td_lo[a], n[a] - 1);
       eh[a] = timeAt(b.t0_hi[a], b.td_hi[a], n[a] - 1);
     }
     xh[a] = timeAt(b.t0_hi[a], b.td_hi[a], n[a]);
   }
-  return decide(el, eh, xl, xh, b.length_lo, b.length_hi);
-}
-
-// The exact rule with the walk's own k-fold sums and its tie order (a tie goes to the higher axis).
-bool exactVisit(const BundleScratch::Ray& r, const int n[3]) {
-  double entry[3], exit[3];
-  for (int a = 0; a < 3; ++a) {
-    double t = r.t0[a], previous = -kInf;
-    for (int k = 0; k < n[a]; ++k) {
-      previous = t;
-      t += r.td[a];
-    }
-    entry[a] = previous;
-    exit[a] = t;
-  }
-  for (int i = 0; i < 3; ++i)
-    for (int j = 0; j < 3; ++j) {
-      if (i == j) continue;
-      if (!(entry[i] < exit[j] || (entry[i] == exit[j] && i > j))) return false;
-    }
-  return std::min(std::min(exit[0], exit[1]), exit[2]) <= r.length;
+  return decideBounds(el, eh, xl, xh, b.length_lo, b.length_hi);
 }
 
 struct Walker {
@@ -115,7 +61,7 @@ struct Walker {
   std::vector<State> layer, next;
   std::size_t tests = 0, exact = 0;
 
-  const BundleScratch::Ray* const* rays = nullptr;
+  const RayTimes* const* rays = nullptr;
   std::size_t count = 0, leaves = 0;
 
   static constexpr std::uint32_t kNone = ~std::uint32_t(0);
@@ -157,7 +103,7 @@ struct Walker {
     return w != kNone ? w : search(3, n);
   }
 
-  void build(const BundleScratch::Ray* const* bundle, std::size_t size) {
+  void build(const RayTimes* const* bundle, std::size_t size) {
     rays = bundle;
     count = size;
     leaves = 1;
@@ -167,7 +113,7 @@ struct Walker {
       Node& b = nodes[leaves + i];
       b.empty = i >= count;
       if (b.empty) continue;
-      const BundleScratch::Ray& r = *rays[i];
+      const RayTimes& r = *rays[i];
       for (int a = 0; a < 3; ++a) {
         b.t0_lo[a] = r.t0[a] * kShrink;
         b.td_lo[a] = r.td[a] * kShrink;
@@ -198,7 +144,7 @@ struct Walker {
   // Breadth first over the states (n0, n1, n2) the bundle's rays pass: each visited state's
   // successors are the next voxel on each axis. Returns false if a visited voxel lies outside the
   // grid.
-  bool walk(const BundleScratch::Ray* const* bundle, std::size_t size, const VoxelKey& origin_key,
+  bool walk(const RayTimes* const* bundle, std::size_t size, const VoxelKey& origin_key,
             const int step[3], MarkGrid& grid) {
     build(bundle, size);
     if (stamp.size() != std::size_t(grid.words.size()) * 64) {
@@ -254,114 +200,27 @@ bool markRayBundles(const KeyCoder& coder, const Eigen::Vector3f& origin,
   if (!grid.reset(coder, origin, reach) || !coder.key(origin.cast<double>(), origin_key))
     return false;
   const std::size_t n = ends.size();
-  const double inverse = 1.0 / coder.resolution();
-  const double margin = kFaceMargin * inverse;
-  scratch.unsorted.resize(n);
+  PreparedRays& prepared = scratch.prepared;
+  if (!prepareRays(coder, origin, ends, prepared)) return false;
   scratch.tile.resize(n);
-
-  // Per ray: the walk's start values (rayStart's arithmetic, in chunks the compiler vectorizes),
-  // and its tile, or kFragile for OctoMap's own walk.
-  double border_lo[3], border_hi[3];
-  for (int k = 0; k < 3; ++k) {
-    const double centre = coder.centre(origin_key.k[k]);
-    border_lo[k] = centre + double(float(-1 * coder.resolution() * 0.5));
-    border_hi[k] = centre + double(float(1 * coder.resolution() * 0.5));
-  }
-  const double resolution = coder.resolution();
-  tbb::parallel_for(
-      tbb::blocked_range<std::size_t>(0, n, 4096),
-      [&](const tbb::blocked_range<std::size_t>& range) {
-        constexpr std::size_t kChunk = 256;
-        float dir[3][kChunk], length[kChunk];
-        double t0[3][kChunk], td[3][kChunk];
-        for (std::size_t c0 = range.begin(); c0 < range.end(); c0 += kChunk) {
-          const std::size_t m = std::min(kChunk, range.end() - c0);
-          for (std::size_t j = 0; j < m; ++j)
-            for (int k = 0; k < 3; ++k) dir[k][j] = ends[c0 + j][k] - origin[k];
-          std::size_t j = 0;
-#if defined(__SSE2__)
-          // The same IEEE operations four (float) or two (double) at a time: bit for bit rayStart.
-          const __m128d res2 = _mm_set1_pd(resolution);
-          const __m128d abs_mask = _mm_castsi128_pd(_mm_set1_epi64x(0x7fffffffffffffffLL));
-          for (; j + 4 <= m; j += 4) {
-            const __m128 x = _mm_loadu_ps(&dir[0][j]), y = _mm_loadu_ps(&dir[1][j]),
-                         z = _mm_loadu_ps(&dir[2][j]);
-            const __m128 len = _mm_sqrt_ps(
-                _mm_add_ps(_mm_add_ps(_mm_mul_ps(x, x), _mm_mul_ps(y, y)), _mm_mul_ps(z, z)));
-            _mm_storeu_ps(&length[j], len);
-            for (int k = 0; k < 3; ++k) {
-              const __m128 d = _mm_div_ps(_mm_loadu_ps(&dir[k][j]), len);
-              _mm_storeu_ps(&dir[k][j], d);
-              const __m128d lo = _mm_set1_pd(border_lo[k] - double(origin[k]));
-              const __m128d hi = _mm_set1_pd(border_hi[k] - double(origin[k]));
-              for (int half = 0; half < 2; ++half) {
-                const __m128d dd = _mm_cvtps_pd(half ? _mm_movehl_ps(d, d) : d);
-                const __m128d positive = _mm_cmpgt_pd(dd, _mm_setzero_pd());
-                const __m128d b = _mm_or_pd(_mm_and_pd(positive, hi), _mm_andnot_pd(positive, lo));
-                _mm_storeu_pd(&t0[k][j + 2 * half], _mm_div_pd(b, dd));
-                _mm_storeu_pd(&td[k][j + 2 * half], _mm_div_pd(res2, _mm_and_pd(dd, abs_mask)));
-              }
-            }
-          }
-#endif
-          for (; j < m; ++j) {
-            length[j] = float(std::sqrt(
-                double(dir[0][j] * dir[0][j] + dir[1][j] * dir[1][j] + dir[2][j] * dir[2][j])));
-            for (int k = 0; k < 3; ++k) {
-              const float d = dir[k][j] / length[j];
-              dir[k][j] = d;
-              t0[k][j] = ((d > 0.0f ? border_hi[k] : border_lo[k]) - double(origin[k])) / double(d);
-              td[k][j] = resolution / double(std::fabs(d));
-            }
-          }
-          for (std::size_t j = 0; j < m; ++j) {
-            const std::size_t i = c0 + j;
-            const Eigen::Vector3f& end = ends[i];
-            std::uint32_t& tile = scratch.tile[i];
-            if (!end.allFinite()) {
-              tile = kFragile;  // forEachRayKey decides
-              continue;
-            }
-            // The end key (as KeyCoder::key) and the end point's distance to its voxel's faces.
-            bool fragile = false, same = true;
-            for (int k = 0; k < 3; ++k) {
-              const double f = inverse * double(end[k]);
-              if (!(std::fabs(f) < 1e9)) {
-                fragile = true;
-                break;
-              }
-              const double whole = std::floor(f);
-              const int key = int(whole) + KeyCoder::kMaxValue;
-              if (key < 0 || key >= 2 * KeyCoder::kMaxValue) fragile = true;
-              same = same && key == int(origin_key.k[k]);
-              const double fraction = f - whole;
-              if (dir[k][j] == 0.0f || fraction < margin || fraction > 1.0 - margin) fragile = true;
-            }
-            if (fragile) {
-              tile = kFragile;
-              continue;
-            }
-            if (same) {  // ends in the origin's voxel: visits nothing
-              tile = kNoTile;
-              continue;
-            }
-            BundleScratch::Ray& r = scratch.unsorted[i];
-            int octant = 0;
-            float a[3];
-            for (int k = 0; k < 3; ++k) {
-              r.t0[k] = t0[k][j];
-              r.td[k] = td[k][j];
-              a[k] = std::fabs(dir[k][j]);
-              octant |= (dir[k][j] > 0.0f ? 1 : 0) << k;
-            }
-            r.length = double(length[j]);
-            const float scale = float(kTiles) / (a[0] + a[1] + a[2]);
-            const int u = std::min(int(a[1] * scale), kTiles - 1);
-            const int v = std::min(int(a[2] * scale), kTiles - 1);
-            tile = std::uint32_t((octant * kTiles + u) * kTiles + v);
-          }
-        }
-      });
+  // Tiles: octant and gnomonic coordinates of the float direction.
+  tbb::parallel_for(tbb::blocked_range<std::size_t>(0, n, 8192),
+                    [&](const tbb::blocked_range<std::size_t>& range) {
+                      for (std::size_t i = range.begin(); i < range.end(); ++i) {
+                        const std::uint8_t kind = prepared.kind[i];
+                        if (kind != PreparedRays::kTraced) {
+                          scratch.tile[i] = kind == PreparedRays::kFragile ? kFragile : kNoTile;
+                          continue;
+                        }
+                        const auto& d = prepared.direction[i];
+                        const float a[3] = {std::fabs(d[0]), std::fabs(d[1]), std::fabs(d[2])};
+                        const float scale = float(kTiles) / (a[0] + a[1] + a[2]);
+                        const int u = std::min(int(a[1] * scale), kTiles - 1);
+                        const int v = std::min(int(a[2] * scale), kTiles - 1);
+                        scratch.tile[i] = std::uint32_t(
+                            (prepared.octant[i] * kTiles + u) * kTiles + v);
+                      }
+                    });
 
   // Stable counting sort into tiles (ray order inside a tile keeps image neighbours together).
   const std::size_t tiles = std::size_t(8) * kTiles * kTiles;
@@ -389,7 +248,7 @@ bool markRayBundles(const KeyCoder& coder, const Eigen::Vector3f& origin,
     std::vector<std::uint32_t>& fill = scratch.tile_start;  // reused as write cursors
     for (std::size_t i = 0; i < n; ++i) {
       const std::uint32_t t = scratch.tile[i];
-      if (t < kFragile) scratch.rays[fill[t]++] = &scratch.unsorted[i];
+      if (t < kFragile) scratch.rays[fill[t]++] = &prepared.times[i];
     }
   }
   BundleStats& stats = scratch.stats;

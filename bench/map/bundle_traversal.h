@@ -3,17 +3,8 @@
 // forEachRayKey() over all rays, voxel for voxel (tested against it on rendered and adversarial
 // scans).
 //
-// Why it is exact. OctoMap's walk (ray_keys.h) from origin o along the float direction d crosses
-// the planes of axis i at the times T_i(0) = (border_i - o_i) / d_i, T_i(k+1) = T_i(k) + td_i with
-// td_i = res / |d_i|, all in double; each step takes the smallest pending time, ties going to the
-// higher axis. So the walk is a merge of three sorted sequences, and a voxel that lies n_i planes
-// away from the origin's voxel on each axis (in the ray's step direction) is visited iff every
-// "entry" event (i, T_i(n_i - 1)) comes before every "exit" event (j, T_j(n_j)), i != j, and its
-// exit time min_j T_j(n_j) is at most the ray length (the walk stops once it has walked farther).
-// The last rule replaces OctoMap's stop at the end voxel for rays whose end point is more than
-// kFaceMargin from every face of its voxel: then the line is deep inside the end voxel at the ray
-// length, so every voxel before it exits earlier and every voxel after it later. Rays closer to a
-// face, with a zero direction component, or not finite take OctoMap's walk itself ("fragile").
+// Why it is exact: each decision uses the visit rule of ray_times.h (OctoMap's own arithmetic);
+// fragile rays take OctoMap's walk.
 //
 // Why it is fast. T_i(k) only grows when |d_i| shrinks (IEEE rounding is monotone), so for a
 // bundle the smallest and largest |d_i| bound every member's times; with closed-form bounds of the
@@ -34,6 +25,7 @@
 #include <vector>
 
 #include "map/ray_marks.h"
+#include "map/ray_times.h"
 #include "map/voxel_key.h"
 
 namespace nbv {
@@ -50,13 +42,8 @@ struct BundleStats {
 
 // Per-map scratch kept between scans, so a scan allocates nothing once warmed up.
 struct BundleScratch {
-  struct Ray {
-    double t0[3];
-    double td[3];
-    double length;
-  };
-  std::vector<Ray> unsorted;        // per input ray
-  std::vector<const Ray*> rays;     // the bundled ones, sorted by tile
+  PreparedRays prepared;               // per input ray
+  std::vector<const RayTimes*> rays;  // the bundled ones, sorted by tile
   std::vector<std::uint32_t> tile;  // per input ray; kNoTile when not bundled
   std::vector<std::uint32_t> tile_start;
   std::vector<std::uint32_t> fragile;

@@ -12,12 +12,16 @@
 // - Three paths compute the voxels the rays cross, all exact (the identical map, and OctoMap's
 //   insertPointCloud voxel for voxel; no approximation anywhere, tested in map_fusion_parity_test
 //   and map_octomap_parity_test):
-//   * parallel_fusion && bundle_traversal (default): rays are traced in bundles of nearly equal
-//     direction into a bit grid around the sensor (bundle_traversal.h: one test decides a voxel
-//     for a whole bundle, ties are settled with OctoMap's own arithmetic, and rays whose end point
-//     lies within 0.1 mm of a voxel face or with a zero direction component take OctoMap's walk);
-//     the endpoint pass runs alongside on another thread; the grid is merged block by block.
-//   * parallel_fusion, !bundle_traversal: one OctoMap walk per ray, in parallel, into the grid.
+//   * parallel_fusion, Traversal::kProjective (default): boxes of voxels are decided in the scan's
+//     image into a bit grid around the sensor (projective_traversal.h: a min/max pyramid of ray
+//     lengths per pixel settles whole blocks in front of and behind the surfaces; voxels near
+//     surfaces take OctoMap's visit rule, in its own arithmetic, against the rays of their
+//     footprint; rays whose end point lies within 0.1 mm of a voxel face or with a zero direction
+//     component take OctoMap's walk); the endpoint pass runs alongside on another thread; the grid
+//     is merged block by block. An origin within 10 um of a voxel face hands the scan to:
+//   * Traversal::kBundles: rays traced in bundles of nearly equal direction (bundle_traversal.h:
+//     one test decides a voxel for a whole bundle, ties in OctoMap's arithmetic).
+//   * Traversal::kRays: one OctoMap walk per ray, in parallel, into the grid.
 //   * !parallel_fusion: the serial reference, one walk per ray straight into the map.
 //   A scan with max_range < 0 (no limit) always takes the serial path (the grid needs a reach).
 // - Endpoint voxels fuse the mean class distribution of their rays once per scan: pixels landing in
@@ -99,6 +103,7 @@ struct SemanticMap::Storage {
   std::vector<std::uint8_t> in_range;
   MarkGrid grid;
   BundleScratch bundles;
+  ProjectiveScratch projective;
   FusionProfile profile;
 
   void update(VoxelBlock& block, int index, float delta, const InverseModel& model) {
@@ -281,7 +286,24 @@ void SemanticMap::insertScan(const ScanInput& scan, const InverseModel& model) {
   bool marked = false;
   auto mark_pass = [&] {
     const Clock::time_point t0 = Clock::now();
-    if (config_.bundle_traversal) {
+    using Traversal = MapConfig::Traversal;
+    if (config_.traversal == Traversal::kProjective) {
+      const ProjectiveStats before = st.projective.stats;
+      marked = markRaysProjective(coder_, origin, st.ends, st.in_range, scan.projection, max_range,
+                                  st.grid, st.projective);
+      const ProjectiveStats& after = st.projective.stats;
+      st.profile.rays += after.prepare_seconds - before.prepare_seconds;
+      st.profile.traverse += after.walk_seconds - before.walk_seconds;
+      st.profile.rays_traced += after.rays - before.rays;
+      st.profile.rays_fragile += after.fragile - before.fragile;
+      st.profile.boxes += after.boxes - before.boxes;
+      st.profile.voxel_tests += after.voxel_tests - before.voxel_tests;
+      st.profile.ray_tests += after.ray_tests - before.ray_tests;
+      st.profile.exact_ties += after.exact - before.exact;
+      if (marked) return;
+      ++st.profile.fallbacks;
+    }
+    if (config_.traversal != Traversal::kRays) {
       const BundleStats before = st.bundles.stats;
       marked = markRayBundles(coder_, origin, st.ends, max_range, st.grid, st.bundles);
       const BundleStats& after = st.bundles.stats;

@@ -14,6 +14,7 @@
 #include <string>
 #include <vector>
 
+#include "map/projective_traversal.h"
 #include "map/voxel_key.h"
 
 namespace nbv {
@@ -31,9 +32,12 @@ struct MapConfig {
   // parallel, and merges block by block; false is the serial reference path (one OctoMap walk per
   // ray, straight into the map). Both give the identical map.
   bool parallel_fusion = true;
-  // With parallel_fusion: true traces rays in bundles of nearly equal direction
-  // (bundle_traversal.h, exact); false walks every ray on its own (for comparison).
-  bool bundle_traversal = true;
+  // With parallel_fusion, how the voxels the rays cross are found (all exact):
+  //   kProjective  voxel boxes decided in the scan's image (projective_traversal.h; default),
+  //   kBundles     rays traced in bundles of nearly equal direction (bundle_traversal.h),
+  //   kRays        one walk per ray (for comparison).
+  enum class Traversal { kRays, kBundles, kProjective };
+  Traversal traversal = Traversal::kProjective;
 };
 
 // Wall-clock seconds insertScan spent in its phases since the map was made, and traversal counts
@@ -45,7 +49,10 @@ struct FusionProfile {
   double traverse = 0.0;     // marking the voxels the rays cross
   double free_update = 0.0;  // miss updates (serial path: includes its traversal)
   double hit_update = 0.0;   // hit and class updates of the endpoint voxels
-  std::size_t rays_traced = 0, rays_fragile = 0, bundles = 0, bundle_tests = 0, exact_ties = 0;
+  std::size_t rays_traced = 0, rays_fragile = 0, exact_ties = 0;
+  std::size_t bundles = 0, bundle_tests = 0;                 // bundle path
+  std::size_t boxes = 0, voxel_tests = 0, ray_tests = 0;     // projective path
+  std::size_t fallbacks = 0;  // scans the projective path handed to the bundle path
 };
 
 // One camera's measurement, in the world frame.
@@ -56,6 +63,10 @@ struct ScanInput {
   // Per endpoint class probabilities, row-major endpoints.size() × K; empty = no semantics.
   std::span<const float> class_probs;
   double max_range = 20.0;  // endpoints farther away are cut here and get no occupied update
+  // The camera's image (rotation and intrinsics), if the endpoints come from one: the projective
+  // traversal then finds one ray per pixel. Optional, and only a speed hint: any projection
+  // centred on the origin gives the same map.
+  const ScanProjection* projection = nullptr;
 };
 
 // Sums over voxels inside some bounds.

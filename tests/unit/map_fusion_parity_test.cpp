@@ -7,11 +7,13 @@
 #include <octomap/OcTree.h>
 #include <tbb/global_control.h>
 
+#include <Eigen/Geometry>
 #include <cmath>
 #include <set>
 #include <vector>
 
 #include "map/bundle_traversal.h"
+#include "map/projective_traversal.h"
 #include "map/log_odds.h"
 #include "map/ray_keys.h"
 #include "map/semantic_map.h"
@@ -174,6 +176,133 @@ TEST(FusionParity, MarksDoNotDependOnTheThreadCount) {
   EXPECT_EQ(two.lo[0], one.lo[0]);
 }
 
+// The image fan() draws its rays from: one ray per pixel.
+ScanProjection fanCamera(double yaw, int w, int h) {
+  ScanProjection p;
+  const Eigen::Vector3d forward(std::cos(yaw), std::sin(yaw), 0.0);
+  const Eigen::Vector3d right(-std::sin(yaw), std::cos(yaw), 0.0);
+  p.camera_R_world.row(0) = right;
+  p.camera_R_world.row(1) = -Eigen::Vector3d::UnitZ();
+  p.camera_R_world.row(2) = forward;
+  p.fx = w / 1.4, p.fy = h / 0.9, p.cx = 0.5 * w, p.cy = 0.5 * h;
+  p.width = w, p.height = h;
+  return p;
+}
+
+TEST(FusionParity, ProjectiveMarksTheUnionOfOctomapWalksOnFans) {
+  const KeyCoder coder(kRes);
+  Rng rng(5);
+  const std::vector<Eigen::Vector3f> origins{
+      {0.13f, 0.37f, 1.05f}, {0.5f, 0.9f, 1.3f}, {2.61f, -1.9f, 0.77f}};
+  std::size_t boxes = 0, voxel_tests = 0;
+  for (std::size_t i = 0; i < origins.size(); ++i) {
+    const Eigen::Vector3f& o = origins[i];
+    const double yaw = 0.9 * double(i);
+    for (bool jittered : {false, true}) {
+      const auto ends = cut(o, fan(o, yaw, 160, 90, jittered ? &rng : nullptr), 9.0f);
+      const auto reference = referenceUnion(coder, o, ends);
+      ASSERT_GT(reference.size(), 500u);
+      // The fan's own image, none (a view along the mean direction), and a coarse, rolled one
+      // that is not aligned with the rays: the projection only changes the speed.
+      const ScanProjection own = fanCamera(yaw, 160, 90);
+      ScanProjection rolled = fanCamera(yaw + 0.2, 37, 29);
+      rolled.camera_R_world =
+          Eigen::AngleAxisd(0.7, rolled.camera_R_world.row(2).transpose()).toRotationMatrix() *
+          rolled.camera_R_world;
+      rolled.fx = rolled.fy = 20.0;
+      for (const ScanProjection* projection : {&own, static_cast<const ScanProjection*>(nullptr),
+                                               static_cast<const ScanProjection*>(&rolled)}) {
+        MarkGrid grid;
+        ProjectiveScratch scratch;
+        ASSERT_TRUE(markRaysProjective(coder, o, ends, {}, projection, 9.0, grid, scratch));
+        EXPECT_EQ(marked(grid), reference)
+            << "origin " << i << (jittered ? " jittered" : "")
+            << (projection == &own ? " own" : projection ? " rolled" : " virtual");
+        boxes += scratch.stats.boxes;
+        voxel_tests += scratch.stats.voxel_tests;
+      }
+    }
+  }
+  // The pyramid settled most of the space by the box.
+  EXPECT_GT(boxes, 0u);
+  EXPECT_LT(voxel_tests, boxes);
+}
+
+// With hit_ends, end voxels of rays ending in range may stay unmarked (the map gives them the
+// occupied update); every other voxel of the union is marked, and nothing outside it.
+TEST(FusionParity, ProjectiveSkipsOnlyHitVoxels) {
+  const KeyCoder coder(kRes);
+  Rng rng(17);
+  const Eigen::Vector3f o(0.13f, 0.37f, 1.05f);
+  const auto full = fan(o, 0.5, 160, 90, &rng);
+  const auto ends = cut(o, full, 6.0f);
+  std::vector<std::uint8_t> hit(ends.size());
+  std::set<std::uint64_t> hit_keys;
+  for (std::size_t i = 0; i < ends.size(); ++i) {
+    hit[i] = (full[i] - o).norm() <= 6.0f;
+    if (hit[i]) hit_keys.insert(coder.key(ends[i].cast<double>()).packed());
+  }
+  ASSERT_GT(hit_keys.size(), 100u);
+  MarkGrid grid;
+  ProjectiveScratch scratch;
+  const ScanProjection camera = fanCamera(0.5, 160, 90);
+  ASSERT_TRUE(markRaysProjective(coder, o, ends, hit, &camera, 6.0, grid, scratch));
+  const auto reference = referenceUnion(coder, o, ends);
+  const auto got = marked(grid);
+  std::size_t skipped = 0;
+  for (std::uint64_t k : reference)
+    if (!got.count(k)) {
+      EXPECT_TRUE(hit_keys.count(k)) << "a voxel that is not an end voxel was left unmarked";
+      ++skipped;
+    }
+  for (std::uint64_t k : got) EXPECT_TRUE(reference.count(k));
+  EXPECT_GT(skipped, 0u);
+}
+
+TEST(FusionParity, ProjectiveMatchesOnTiesAxesAndFaces) {
+  const KeyCoder coder(kRes);
+  Rng rng(9);
+  const Eigen::Vector3f o(0.13f, 0.37f, 1.05f);
+  const auto ends = cut(o, adversarial(o, rng), 12.0f);
+  MarkGrid grid;
+  ProjectiveScratch scratch;
+  ASSERT_TRUE(markRaysProjective(coder, o, ends, {}, nullptr, 12.0, grid, scratch));
+  EXPECT_EQ(marked(grid), referenceUnion(coder, o, ends));
+  EXPECT_GT(scratch.stats.fragile, 0u);
+  // An origin on one voxel face is fine; on an edge or corner it is declined (the caller takes
+  // the bundle path).
+  const Eigen::Vector3f face(0.13f, 0.37f, 1.2f);
+  const auto face_ends = cut(face, adversarial(face, rng), 12.0f);
+  ASSERT_TRUE(markRaysProjective(coder, face, face_ends, {}, nullptr, 12.0, grid, scratch));
+  EXPECT_EQ(marked(grid), referenceUnion(coder, face, face_ends));
+  const auto fan_ends = cut(face, fan(face, 0.4, 90, 60), 9.0f);
+  ASSERT_TRUE(markRaysProjective(coder, face, fan_ends, {}, nullptr, 9.0, grid, scratch));
+  EXPECT_EQ(marked(grid), referenceUnion(coder, face, fan_ends));
+  for (const Eigen::Vector3f& edge : {Eigen::Vector3f(0.13f, 0.4f, 1.2f),
+                                      Eigen::Vector3f(0.4f, 0.8f, 1.2f)})
+    EXPECT_FALSE(markRaysProjective(coder, edge, cut(edge, adversarial(edge, rng), 12.0f), {},
+                                    nullptr, 12.0, grid, scratch));
+}
+
+TEST(FusionParity, ProjectiveMarksDoNotDependOnTheThreadCount) {
+  const KeyCoder coder(kRes);
+  Rng rng(13);
+  const Eigen::Vector3f o(0.13f, 0.37f, 1.05f);
+  auto ends = cut(o, fan(o, 0.3, 200, 120, &rng), 9.0f);
+  const auto extra = cut(o, adversarial(o, rng), 9.0f);
+  ends.insert(ends.end(), extra.begin(), extra.end());
+  const ScanProjection camera = fanCamera(0.3, 200, 120);
+  MarkGrid two, one;
+  ProjectiveScratch s2, s1;
+  ASSERT_TRUE(markRaysProjective(coder, o, ends, {}, &camera, 9.0, two, s2));
+  {
+    tbb::global_control single(tbb::global_control::max_allowed_parallelism, 1);
+    ASSERT_TRUE(markRaysProjective(coder, o, ends, {}, &camera, 9.0, one, s1));
+  }
+  EXPECT_EQ(two.words, one.words);
+  EXPECT_EQ(marked(two), referenceUnion(coder, o, ends));
+}
+
 // OctoMap's map and ours on the same scans, every path: the same log-odds for every voxel either
 // knows (OctoMap leaves expanded), and the same number of voxels.
 void expectSameAsOctomap(const std::vector<Eigen::Vector3f>& origins,
@@ -190,10 +319,13 @@ void expectSameAsOctomap(const std::vector<Eigen::Vector3f>& origins,
     const Eigen::Vector3f& o = origins[i];
     tree.insertPointCloud(cloud, octomap::point3d(o[0], o[1], o[2]), max_range, false, false);
   }
-  for (int path = 0; path < 3; ++path) {
+  using Traversal = MapConfig::Traversal;
+  for (int path = 0; path < 4; ++path) {
     MapConfig config;
     config.parallel_fusion = path > 0;
-    config.bundle_traversal = path == 2;
+    config.traversal = path == 1 ? Traversal::kRays
+                       : path == 2 ? Traversal::kBundles
+                                   : Traversal::kProjective;
     SemanticMap map(config);
     for (std::size_t i = 0; i < scans.size(); ++i) {
       std::vector<float> hits(scans[i].size(), tree.getProbHitLog());

@@ -6,7 +6,7 @@ so a dataset with a different class order still trains the same channels.
 
 Augmentation runs on whole batches in torch, drawn from a torch.Generator, so a seed fixes it:
 random scaled crop and horizontal flip (geometry, labels follow with nearest sampling), optional
-per-class recolouring (class_colour), then a heavy colour chain for crossing the style gap (brightness, contrast, saturation, hue rotation,
+per-class recolouring (class_colour) and per-class surface patterns (class_pattern), then a heavy colour chain for crossing the style gap (brightness, contrast, saturation, hue rotation,
 channel permutation, grayscale, inversion, gamma, per-channel gain, blur, noise).
 """
 
@@ -212,6 +212,121 @@ def class_colour(x, y, g, prob, k=8):
     return torch.cat(out)
 
 
+def _smoothstep(e0, e1, t):
+    t = ((t - e0) / (e1 - e0)).clamp(0, 1)
+    return t * t * (3 - 2 * t)
+
+
+def _lowres_noise(h, w, g, cells):
+    """Smooth noise in [0, 1]: a random grid of about `cells` cells across, upsampled bicubically
+    (the stand-in for the renderer's value/gradient noise at a random scale)."""
+    gh = max(2, int(round(cells * h / w)))
+    gw = max(2, int(round(cells)))
+    n = torch.rand(1, 1, gh + 1, gw + 1, generator=g)
+    n = F.interpolate(n, size=(h, w), mode="bicubic", align_corners=True)
+    lo, hi = n.amin(), n.amax()
+    return (n - lo) / (hi - lo).clamp_min(1e-6)
+
+
+def _pattern(h, w, g):
+    """One random multiplicative pattern 1xHxW around 1: panels/blocks/tiles with joints and
+    per-cell tint (any size, stacked or bonded, slightly rotated), stripes, blotches (stains,
+    streaks) or speckle. Style B swaps A's small masonry blocks, small tiles and value noise for
+    large stacked panels, large slabs and gradient noise; drawing the pattern at random says
+    that none of these belongs to a class."""
+    kind = int(torch.randint(0, 4, (1,), generator=g).item())
+    yy = torch.arange(h, dtype=torch.float32).view(h, 1).expand(h, w)
+    xx = torch.arange(w, dtype=torch.float32).view(1, w).expand(h, w)
+    theta = _u(g, 1, -0.35, 0.35).item() if torch.rand(1, generator=g).item() < 0.5 else 0.0
+    c, s = math.cos(theta), math.sin(theta)
+    u, v = xx * c + yy * s, -xx * s + yy * c
+    if kind == 0:  # panels / blocks / tiles
+        cw = math.exp(_u(g, 1, math.log(8.0), math.log(200.0)).item())
+        chh = cw * math.exp(_u(g, 1, math.log(0.25), math.log(1.5)).item())
+        vr = (v + _u(g, 1, 0, chh).item()) / chh
+        row = torch.floor(vr)
+        ur = (u + _u(g, 1, 0, cw).item()) / cw
+        if torch.rand(1, generator=g).item() < 0.5:  # running bond
+            ur = ur + 0.5 * torch.remainder(row, 2)
+        col = torch.floor(ur)
+        fu, fv = ur - col, vr - row
+        dist = torch.minimum(torch.minimum(fu, 1 - fu) * cw, torch.minimum(fv, 1 - fv) * chh)
+        joint = torch.where(dist < _u(g, 1, 0.5, 3.0).item(), _u(g, 1, 0.4, 0.95).item(), 1.0)
+        table = torch.rand(997, generator=g)
+        cell = torch.remainder(row * 31 + col * 17, 997).long()
+        tint = 1.0 + _u(g, 1, 0.0, 0.3).item() * (2 * table[cell] - 1)
+        p = joint * tint
+    elif kind == 1:  # stripes (seams, formwork, corrugation)
+        period = math.exp(_u(g, 1, math.log(3.0), math.log(120.0)).item())
+        phi = _u(g, 1, 0, math.pi).item()
+        t = (xx * math.cos(phi) + yy * math.sin(phi)) * (2 * math.pi / period)
+        wave = torch.sin(t)
+        if torch.rand(1, generator=g).item() < 0.5:
+            wave = torch.sign(wave)
+        p = 1.0 + _u(g, 1, 0.05, 0.35).item() * wave
+    elif kind == 2:  # blotches and streaks (dirt, rust, water stains)
+        cells = math.exp(_u(g, 1, math.log(2.0), math.log(40.0)).item())
+        n = _lowres_noise(h, w, g, cells)[0, 0]
+        if torch.rand(1, generator=g).item() < 0.5:  # stretched vertically like runs of water
+            n = F.interpolate(_lowres_noise(h, max(2, w // 8), g, cells / 2), size=(h, w),
+                              mode="bilinear", align_corners=False)[0, 0]
+        lo = _u(g, 1, 0.3, 0.7).item()
+        stain = _smoothstep(lo, min(1.0, lo + _u(g, 1, 0.05, 0.4).item()), n)
+        p = 1.0 - _u(g, 1, 0.2, 0.6).item() * stain
+    else:  # speckle / mottle
+        cells = math.exp(_u(g, 1, math.log(w / 8.0), math.log(w / 1.5)).item())
+        n = _lowres_noise(h, w, g, cells)[0, 0]
+        p = 1.0 + _u(g, 1, 0.05, 0.3).item() * (2 * n - 1)
+    return p.view(1, h, w)
+
+
+def _masked_smooth(x, m, factor):
+    """Average of x over the mask m in blocks of `factor` px, upsampled: wipes out a class's own
+    fine texture (its style cue) while keeping its mean colour and shading."""
+    h, w = x.shape[-2:]
+    num = F.avg_pool2d(x * m, factor, ceil_mode=True)
+    den = F.avg_pool2d(m, factor, ceil_mode=True)
+    sm = F.interpolate(num / den.clamp_min(1e-6), size=(h, w), mode="bilinear",
+                       align_corners=False)
+    return torch.where(F.interpolate(den, size=(h, w), mode="nearest") > 0, sm, x)
+
+
+def class_pattern(x, y, g, prob, per_class=0.6, shadow=0.3, sky=None, k=8):
+    """With probability `prob` per sample, gives each class present (each with probability
+    `per_class`, the sky excepted) a new surface: optionally its texture smoothed away, then one or two random
+    patterns (_pattern) multiplied into its region; with probability `shadow`, a random soft
+    shadow over everything but the sky (style B's lower sun casts longer shadows). x float N3HW
+    in [0,1], y long NHW; ids >= k (IGNORE) are left alone."""
+    out = []
+    h, w = x.shape[-2:]
+    for i in range(x.shape[0]):
+        xi = x[i:i + 1]
+        if torch.rand(1, generator=g).item() < prob:
+            yi = y[i]
+            for cid in range(k):
+                r = torch.rand(4, generator=g)  # drawn for every id, so classes stay in sync
+                m = (yi == cid).float().view(1, 1, h, w)
+                # The sky is left plain: both styles render it as a smooth gradient.
+                if cid == sky or r[0] >= per_class or m.sum().item() < 16:
+                    continue
+                if r[1] < 0.5:
+                    f = int(torch.randint(4, 17, (1,), generator=g).item())
+                    xi = xi + m * (_masked_smooth(xi, m, f) - xi) * _u(g, 1, 0.5, 1.0).item()
+                p = _pattern(h, w, g)
+                if r[2] < 0.4:
+                    p = p * _pattern(h, w, g)
+                xi = xi * (1 + m * (p.view(1, 1, h, w) - 1))
+            if torch.rand(1, generator=g).item() < shadow:
+                cells = math.exp(_u(g, 1, math.log(1.5), math.log(8.0)).item())
+                n = _lowres_noise(h, w, g, cells)
+                sh = _smoothstep(0.5, 0.5 + _u(g, 1, 0.02, 0.2).item(), n)
+                keep = (yi != sky).float().view(1, 1, h, w) if sky is not None else 1.0
+                xi = xi * (1 - keep * sh * _u(g, 1, 0.2, 0.6).item())
+            xi = xi.clamp(0, 1)
+        out.append(xi)
+    return torch.cat(out)
+
+
 def normalise(x, mean, std):
     return (x - torch.tensor(mean).view(1, 3, 1, 1)) / torch.tensor(std).view(1, 3, 1, 1)
 
@@ -240,6 +355,8 @@ class _EpochBatches(torch.utils.data.Dataset):
             x, y = geometric(x, y, o.out_size, g, o.crop_area)
             if o.class_colour > 0:
                 x = class_colour(x, y, g, o.class_colour)
+            if o.class_pattern > 0:
+                x = class_pattern(x, y, g, o.class_pattern, sky=o.sky)
             x = colour(x, g, o.colour_strength, o.blur)
         elif tuple(x.shape[2:]) != tuple(o.out_size):
             x = F.interpolate(x, size=o.out_size, mode="bilinear", align_corners=False,
@@ -254,8 +371,8 @@ class Batches:
 
     def __init__(self, rgb, lab, batch, seed, out_size, mean, std, augment=True,
                  crop_area=(0.25, 1.0), workers=1, colour_strength=1.0, blur=(0.3, 1.5),
-                 class_colour=0.0):
-        self.class_colour = class_colour
+                 class_colour=0.0, class_pattern=0.0, sky=None):
+        self.class_colour, self.class_pattern, self.sky = class_colour, class_pattern, sky
         self.rgb, self.lab, self.colour_strength, self.blur = rgb, lab, colour_strength, blur
         self.batch, self.out_size, self.mean, self.std = batch, out_size, mean, std
         self.augment, self.crop_area, self.seed, self.workers = augment, crop_area, seed, workers

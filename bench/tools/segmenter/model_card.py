@@ -33,6 +33,8 @@ def write(path, info, config_path, root):
             text += ", colour-jitter strength %g" % st["colour_strength"]
         if st.get("class_colour"):
             text += ", per-class recolouring probability %g" % st["class_colour"]
+        if st.get("class_pattern"):
+            text += ", per-class surface patterns probability %g" % st["class_pattern"]
         if st.get("blur"):
             text += ", blur probability %g up to sigma %g px" % tuple(st["blur"])
         if st.get("class_weight"):
@@ -41,6 +43,9 @@ def write(path, info, config_path, root):
             text += ", fresh optimizer"
         return text
 
+    vals = ", ".join("%s: scene seed %d, %d views, style %s, dataset seed %d" %
+                     (s["name"], s["scene_seed"], s["views"], s["style"], s["seed"])
+                     for s in cfg.get("val", []))
     stages = "; ".join(stage(si, st) for si, st in enumerate(cfg["stages"]))
     lines = [
         "# shipyard_bisenet — model card",
@@ -69,8 +74,15 @@ def write(path, info, config_path, root):
         (train, info["train_images"]),
         "  data listed under a stage's `add_train` joins from that stage on).",
         "- Test (generator seed never used in training): %s." % tests,
+    ] + ([
+        "- Validation (another generator seed never used in training; it chose the stages",
+        "  from stage 8 on, see the notes): %s." % vals,
+    ] if vals else []) + [
         "- Augmentation: random crop (area fraction as below) + horizontal flip; per-class",
-        "  recolouring (gain, brightness, saturation per class, where a stage asks); hue rotation,",
+        "  recolouring (gain, brightness, saturation per class, where a stage asks); per-class",
+        "  surface patterns (a class's texture smoothed away, then random panels/blocks with",
+        "  joints and per-cell tint, stripes, stains or speckle multiplied into its region, and",
+        "  soft shadows; where a stage asks); hue rotation,",
         "  channel permutation, saturation, contrast, brightness, per-channel gain, gamma,",
         "  grayscale, inversion, blur, Gaussian noise (data.py).",
         "",
@@ -95,8 +107,12 @@ def write(path, info, config_path, root):
         " | ".join("IoU %s" % c for c in classes),
         "|---|---|---|---|---|---|%s" % ("---|" * len(classes)),
     ]
+    for name, s in info.get("val_results", {}).items():
+        lines.append(_row(name + " (validation)", s))
     for name, s in info["results"].items():
-        lines.append(_row(name, s))
+        lines.append(_row(name + " (test)", s))
+    if not info["results"]:
+        lines += ["", "(The test sets were not evaluated for this export.)"]
     lines += [
         "",
         "## Reproduce",

@@ -148,7 +148,10 @@ def train(cfg, ckpt_path):
                                workers=cfg.get("workers", 1),
                                colour_strength=st.get("colour_strength", 1.0),
                                blur=tuple(st.get("blur", (0.3, 1.5))),
-                               class_colour=st.get("class_colour", 0.0))
+                               class_colour=st.get("class_colour", 0.0),
+                               class_pattern=st.get("class_pattern", 0.0),
+                               sky=cfg["classes"].index("Sky") if "Sky" in cfg["classes"]
+                               else None)
         # Optional per-class loss weights (e.g. to lift the rare Unknown class).
         weight = torch.tensor(st["class_weight"]) if st.get("class_weight") else None
 
@@ -185,6 +188,15 @@ def train(cfg, ckpt_path):
                     "classes": cfg["classes"], "mean": cfg["mean"], "std": cfg["std"],
                     "arch": cfg["arch"], "recipe": _recipe(cfg), "stages": cfg["stages"][:si + 1],
                     "history": history, "train_seconds": time.time() - t0}, ckpt_path)
+        # A copy per stage, so a stage that does worse on the validation set can be dropped from
+        # the recipe and training resumed from the one before.
+        shutil.copyfile(ckpt_path, os.path.join(os.path.dirname(ckpt_path),
+                                                "checkpoint_stage%d.pt" % (si + 1)))
+        for spec in cfg.get("val", []):
+            vrgb, vlab, _, _ = data.load(dataset_dir(cfg["work"], spec), cfg["classes"])
+            s = evaluate.evaluate(model, vrgb, vlab, cfg["classes"], cfg["mean"], cfg["std"])
+            log("after stage %d: %s" % (si + 1, evaluate.format_scores(spec["name"], s)))
+            model.train()
     return model.eval(), history, time.time() - t0
 
 
@@ -195,6 +207,10 @@ def main():
     parser.add_argument("--data-only", action="store_true", help="stop after the datasets")
     parser.add_argument("--skip-train", action="store_true",
                         help="use WORK/checkpoint.pt as it is (export and evaluate only)")
+    parser.add_argument("--train-only", action="store_true",
+                        help="stop after training (no export, no test-set evaluation)")
+    parser.add_argument("--no-test", action="store_true",
+                        help="evaluate only the validation sets (keeps the test sets unseen)")
     args = parser.parse_args()
     with open(args.config) as f:
         cfg = json.load(f)
@@ -210,6 +226,7 @@ def main():
     for s in all_train:
         make_dataset(cfg, s)
     test_dirs = [make_dataset(cfg, s) for s in cfg["test"]]
+    val_dirs = [make_dataset(cfg, s) for s in cfg.get("val", [])]
     if args.data_only:
         return
     train_images = sum(len(data.image_names(dataset_dir(cfg["work"], s))) for s in all_train)
@@ -222,13 +239,21 @@ def main():
         history, seconds = ckpt["history"], ckpt["train_seconds"]
     else:
         model, history, seconds = train(cfg, ckpt_path)
+        if args.train_only:
+            return
     model.eval()
 
     out_dir = rooted(cfg["out"])
     onnx_path, digest = export.export(model, out_dir, cfg["stem"], cfg["classes"], cfg["mean"],
                                       cfg["std"])
-    results = {}
-    for spec, d in zip(cfg["test"], test_dirs):
+    results, val_results = {}, {}
+    for spec, d in zip(cfg.get("val", []), val_dirs):
+        trgb, tlab, names, _ = data.load(d, cfg["classes"])
+        s = evaluate.evaluate(model, trgb, tlab, cfg["classes"], cfg["mean"], cfg["std"])
+        s["images"] = len(names)
+        val_results[spec["name"]] = s
+        log(evaluate.format_scores(spec["name"], s))
+    for spec, d in zip(cfg["test"] if not args.no_test else [], test_dirs):
         trgb, tlab, names, _ = data.load(d, cfg["classes"])
         s = evaluate.evaluate(model, trgb, tlab, cfg["classes"], cfg["mean"], cfg["std"])
         s["images"] = len(names)
@@ -240,6 +265,7 @@ def main():
             "history": history, "params": count_params(model),
             "onnx": os.path.relpath(onnx_path, ROOT),
             "onnx_bytes": os.path.getsize(onnx_path), "sha256": digest, "results": results,
+            "val_results": val_results,
             "torch": torch.__version__, "python": platform.python_version()}
     with open(os.path.join(cfg["work"], "results.json"), "w") as f:
         json.dump(info, f, indent=1)

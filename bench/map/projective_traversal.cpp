@@ -1,0 +1,619 @@
+#include "map/projective_traversal.h"
+
+#include <tbb/blocked_range.h>
+#include <tbb/parallel_for.h>
+
+#include <algorithm>
+#include <array>
+#include <atomic>
+#include <chrono>
+#include <cmath>
+#include <limits>
+
+#include "map/voxel_blocks.h"
+
+namespace nbv {
+
+namespace {
+
+constexpr std::uint32_t kNoCell = ~std::uint32_t(0);
+// Boxes are clipped at this camera depth (m). A ray whose part inside a box lies nearer the image
+// plane enters and leaves the box within kNear / kMinAxial of the origin, through two different
+// faces; only the origin's own voxel allows that unless the origin lies within that distance of
+// two faces of its voxel (an edge): such scans are declined (kOriginMargin).
+constexpr double kNear = 1e-7;
+constexpr double kOriginMargin = 1e-5;
+// Rays more than ~78 degrees off the view axis are walked: the image would stretch too much there.
+constexpr double kMinAxial = 0.2;
+constexpr double kPixelMargin = 1e-3;
+// Distance margins: the float direction has |d| = 1 +- 2e-7 and the walk's voxel borders differ
+// from k * res by ~1e-8 m.
+constexpr double kRelative = 1e-6, kAbsolute = 1e-6;
+// A voxel whose centre is at distance D covers a whole cell when f * (res / 2) / D >= sqrt(2) (the
+// projection of its inscribed ball holds a disc of that radius in pixels, and a disc of radius
+// sqrt(2) holds the cell of its centre).
+constexpr double kCover = 1.4143;
+
+struct Point2 {
+  double x, y;
+};
+
+// Camera-frame view of the scan and everything a box test needs.
+struct View {
+  double r[3][3];
+  double fx, fy, cx, cy;
+  int width, height;
+  double resolution;
+  double origin[3];
+  int origin_key[3];
+  double min_focal;
+};
+
+ScanProjection virtualProjection(const PreparedRays& rays) {
+  Eigen::Vector3d axis = Eigen::Vector3d::Zero();
+  std::size_t count = 0;
+  for (std::size_t i = 0; i < rays.kind.size(); ++i)
+    if (rays.kind[i] == PreparedRays::kTraced) {
+      const auto& d = rays.direction[i];
+      axis += Eigen::Vector3d(d[0], d[1], d[2]);
+      ++count;
+    }
+  ScanProjection p;
+  if (count == 0 || axis.norm() < 1e-9) return p;
+  axis.normalize();
+  const Eigen::Vector3d helper =
+      std::fabs(axis[2]) < 0.9 ? Eigen::Vector3d::UnitZ() : Eigen::Vector3d::UnitX();
+  const Eigen::Vector3d e1 = axis.cross(helper).normalized(), e2 = axis.cross(e1);
+  double u_lo = 1e300, u_hi = -1e300, v_lo = 1e300, v_hi = -1e300;
+  for (std::size_t i = 0; i < rays.kind.size(); ++i) {
+    if (rays.kind[i] != PreparedRays::kTraced) continue;
+    const auto& df = rays.direction[i];
+    const Eigen::Vector3d d(df[0], df[1], df[2]);
+    const double z = d.dot(axis);
+    if (z < kMinAxial * d.norm()) continue;
+    const double u = d.dot(e1) / z, v = d.dot(e2) / z;
+    u_lo = std::min(u_lo, u), u_hi = std::max(u_hi, u);
+    v_lo = std::min(v_lo, v), v_hi = std::max(v_hi, v);
+  }
+  if (!(u_hi >= u_lo)) return p;
+  // About one ray per cell, at most 2^22 cells.
+  const double area = std::max((u_hi - u_lo) * (v_hi - v_lo), 1e-12);
+  const double f = std::clamp(std::sqrt(double(count) / area), 1.0, 2048.0);
+  p.camera_R_world.row(0) = e1;
+  p.camera_R_world.row(1) = e2;
+  p.camera_R_world.row(2) = axis;
+  p.fx = p.fy = f;
+  p.cx = -u_lo * f + 0.5;
+  p.cy = -v_lo * f + 0.5;
+  p.width = int(std::min(std::ceil((u_hi - u_lo) * f) + 1.0, 2048.0));
+  p.height = int(std::min(std::ceil((v_hi - v_lo) * f) + 1.0, 2048.0));
+  return p;
+}
+
+void buildPyramid(ProjectiveScratch& s, int width, int height) {
+  // Levels are kept between scans (resized, not reallocated).
+  std::size_t count = 1;
+  for (int w = width, h = height; w > 1 || h > 1; w = (w + 1) / 2, h = (h + 1) / 2) ++count;
+  s.levels.resize(count);
+  constexpr float kInf = std::numeric_limits<float>::infinity();
+  ProjectiveScratch::Level& base = s.levels[0];
+  base.width = width;
+  base.height = height;
+  const std::size_t cells = std::size_t(width) * height;
+  base.lo.resize(cells);
+  base.hi.resize(cells);
+  tbb::parallel_for(tbb::blocked_range<std::size_t>(0, cells, 16384),
+                    [&](const tbb::blocked_range<std::size_t>& range) {
+                      for (std::size_t c = range.begin(); c < range.end(); ++c) {
+                        const std::uint32_t a = s.cell_start[c], b = s.cell_start[c + 1];
+                        float lo = a == b ? 0.0f : kInf, hi = 0.0f;
+                        for (std::uint32_t j = a; j < b; ++j) {
+                          const float len = s.prepared.length[s.sorted[j]];
+                          lo = std::min(lo, len);
+                          hi = std::max(hi, len);
+                        }
+                        base.lo[c] = lo;
+                        base.hi[c] = hi;
+                      }
+                    });
+  for (std::size_t l = 1; l < count; ++l) {
+    const ProjectiveScratch::Level& f = s.levels[l - 1];
+    ProjectiveScratch::Level& c = s.levels[l];
+    c.width = (f.width + 1) / 2;
+    c.height = (f.height + 1) / 2;
+    c.lo.assign(std::size_t(c.width) * c.height, kInf);
+    c.hi.assign(std::size_t(c.width) * c.height, 0.0f);
+    for (int y = 0; y < f.height; ++y)
+      for (int x = 0; x < f.width; ++x) {
+        const std::size_t from = std::size_t(y) * f.width + x;
+        const std::size_t to = std::size_t(y / 2) * c.width + x / 2;
+        c.lo[to] = std::min(c.lo[to], f.lo[from]);
+        c.hi[to] = std::max(c.hi[to], f.hi[from]);
+      }
+  }
+}
+
+// Smallest and largest ray length over the cells [x0, x1] x [y0, y1] (conservative: a pyramid
+// level where the rectangle spans at most 4 x 4 entries).
+void lengthBounds(const ProjectiveScratch& s, int x0, int y0, int x1, int y1, float& lo,
+                  float& hi) {
+  std::size_t l = 0;
+  while (l + 1 < s.levels.size() && ((x1 >> l) - (x0 >> l) > 7 || (y1 >> l) - (y0 >> l) > 7)) ++l;
+  const ProjectiveScratch::Level& level = s.levels[l];
+  lo = std::numeric_limits<float>::infinity();
+  hi = 0.0f;
+  for (int y = y0 >> l; y <= (y1 >> l); ++y)
+    for (int x = x0 >> l; x <= (x1 >> l); ++x) {
+      const std::size_t c = std::size_t(y) * level.width + x;
+      lo = std::min(lo, level.lo[c]);
+      hi = std::max(hi, level.hi[c]);
+    }
+}
+
+// A box of voxels seen from the origin: the projections of its part at depth >= kNear, and its
+// nearest and farthest distances.
+struct BoxView {
+  Point2 points[14];
+  int count = 0;
+  double z_min = 0.0;
+  double d_min = 0.0, d_max = 0.0, centre_distance = 0.0;
+};
+
+void viewBox(const View& v, const int key[3], int size, BoxView& out) {
+  double lo[3], hi[3], c0[3], step[3][3];
+  double d_min2 = 0.0, d_max2 = 0.0, centre2 = 0.0;
+  for (int a = 0; a < 3; ++a) {
+    lo[a] = double(key[a] - KeyCoder::kMaxValue) * v.resolution - v.origin[a];
+    hi[a] = lo[a] + size * v.resolution;
+    const double nearest = lo[a] > 0.0 ? lo[a] : (hi[a] < 0.0 ? hi[a] : 0.0);
+    d_min2 += nearest * nearest;
+    d_max2 += std::max(lo[a] * lo[a], hi[a] * hi[a]);
+    const double mid = 0.5 * (lo[a] + hi[a]);
+    centre2 += mid * mid;
+  }
+  out.d_min = std::sqrt(d_min2);
+  out.d_max = std::sqrt(d_max2);
+  out.centre_distance = std::sqrt(centre2);
+  for (int i = 0; i < 3; ++i) {
+    c0[i] = v.r[i][0] * lo[0] + v.r[i][1] * lo[1] + v.r[i][2] * lo[2];
+    for (int a = 0; a < 3; ++a) step[a][i] = v.r[i][a] * size * v.resolution;
+  }
+  double corner[8][3];
+  out.z_min = std::numeric_limits<double>::infinity();
+  for (int c = 0; c < 8; ++c) {
+    for (int i = 0; i < 3; ++i)
+      corner[c][i] = c0[i] + ((c & 1) ? step[0][i] : 0.0) + ((c & 2) ? step[1][i] : 0.0) +
+                     ((c & 4) ? step[2][i] : 0.0);
+    out.z_min = std::min(out.z_min, corner[c][2]);
+  }
+  out.count = 0;
+  auto add = [&](const double p[3]) {
+    out.points[out.count++] = {v.fx * p[0] / p[2] + v.cx, v.fy * p[1] / p[2] + v.cy};
+  };
+  for (int c = 0; c < 8; ++c)
+    if (corner[c][2] >= kNear) add(corner[c]);
+  if (out.z_min >= kNear || out.count == 0) return;
+  // Straddles the near plane: add where the edges cross it.
+  for (int c = 0; c < 8; ++c)
+    for (int a = 0; a < 3; ++a) {
+      const int d = c | (1 << a);
+      if (d == c) continue;
+      const double zc = corner[c][2] - kNear, zd = corner[d][2] - kNear;
+      if ((zc < 0.0) == (zd < 0.0)) continue;
+      const double t = zc / (zc - zd);
+      double p[3];
+      for (int i = 0; i < 3; ++i) p[i] = corner[c][i] + t * (corner[d][i] - corner[c][i]);
+      p[2] = kNear;
+      add(p);
+    }
+}
+
+// The cells [x0, x1] x [y0, y1] a point set's bounding box touches (with the margin), clipped to
+// the image; false when it misses the image. `inside`: no clipping was needed.
+bool cellRect(const View& v, const BoxView& b, int r[4], bool& inside) {
+  double u_lo = 1e300, u_hi = -1e300, w_lo = 1e300, w_hi = -1e300;
+  for (int i = 0; i < b.count; ++i) {
+    u_lo = std::min(u_lo, b.points[i].x), u_hi = std::max(u_hi, b.points[i].x);
+    w_lo = std::min(w_lo, b.points[i].y), w_hi = std::max(w_hi, b.points[i].y);
+  }
+  u_lo -= kPixelMargin, u_hi += kPixelMargin, w_lo -= kPixelMargin, w_hi += kPixelMargin;
+  inside = b.z_min >= kNear && u_lo >= 0.0 && w_lo >= 0.0 && u_hi < v.width && w_hi < v.height;
+  if (u_hi < 0.0 || w_hi < 0.0 || u_lo >= v.width || w_lo >= v.height) return false;
+  r[0] = int(std::floor(std::max(u_lo, 0.0)));
+  r[1] = int(std::floor(std::max(w_lo, 0.0)));
+  r[2] = int(std::floor(std::min(u_hi, double(v.width) - 0.5)));
+  r[3] = int(std::floor(std::min(w_hi, double(v.height) - 0.5)));
+  return true;
+}
+
+double cross(const Point2& o, const Point2& a, const Point2& b) {
+  return (a.x - o.x) * (b.y - o.y) - (a.y - o.y) * (b.x - o.x);
+}
+
+// Convex hull (counter-clockwise) of up to 14 points, clipped to [lo_x, hi_x] x [lo_y, hi_y].
+int clippedHull(const BoxView& b, double hi_x, double hi_y, Point2* out) {
+  Point2 p[14];
+  const int n = b.count;
+  std::copy(b.points, b.points + n, p);
+  for (int i = 1; i < n; ++i)  // insertion sort: at most 10 points (8 corners or a cut box)
+    for (int j = i; j > 0 && (p[j].x < p[j - 1].x || (p[j].x == p[j - 1].x && p[j].y < p[j - 1].y));
+         --j)
+      std::swap(p[j], p[j - 1]);
+  Point2 hull[30];
+  int k = 0;
+  for (int i = 0; i < n; ++i) {
+    while (k >= 2 && cross(hull[k - 2], hull[k - 1], p[i]) <= 0.0) --k;
+    hull[k++] = p[i];
+  }
+  for (int i = n - 2, t = k + 1; i >= 0; --i) {
+    while (k >= t && cross(hull[k - 2], hull[k - 1], p[i]) <= 0.0) --k;
+    hull[k++] = p[i];
+  }
+  int m = std::max(k - 1, 1);
+  if (n == 1) hull[0] = p[0], m = 1;
+  // Sutherland-Hodgman against the four sides of the (margin-widened) image.
+  Point2 a[40], c[40];
+  std::copy(hull, hull + m, a);
+  const double m0 = -kPixelMargin;
+  auto clip = [&](int count, Point2* in, Point2* res, int axis, double bound, bool keep_below) {
+    auto inside = [&](const Point2& q) {
+      const double x = axis == 0 ? q.x : q.y;
+      return keep_below ? x <= bound : x >= bound;
+    };
+    int r = 0;
+    for (int i = 0; i < count; ++i) {
+      const Point2& s = in[i];
+      const Point2& e = in[(i + 1) % count];
+      const bool si = inside(s), ei = inside(e);
+      if (si) res[r++] = s;
+      if (si != ei) {
+        const double sv = axis == 0 ? s.x : s.y, ev = axis == 0 ? e.x : e.y;
+        const double t = (bound - sv) / (ev - sv);
+        res[r++] = {s.x + t * (e.x - s.x), s.y + t * (e.y - s.y)};
+      }
+    }
+    return r;
+  };
+  int count = m;
+  count = clip(count, a, c, 0, m0, false);
+  count = clip(count, c, a, 0, hi_x, true);
+  count = clip(count, a, c, 1, m0, false);
+  count = clip(count, c, a, 1, hi_y, true);
+  std::copy(a, a + count, out);
+  return count;
+}
+
+struct Counters {
+  std::size_t boxes = 0, voxel_tests = 0, ray_tests = 0, exact = 0;
+};
+
+class BlockDecider {
+ public:
+  BlockDecider(const View& view, const ProjectiveScratch& s, const Eigen::Vector3f& origin,
+               const MarkGrid* hits, MarkGrid& grid)
+      : v_(view), s_(s), origin_(origin), hits_(hits), grid_(grid) {}
+
+  Counters counters;
+
+  void block(std::size_t index) {
+    const VoxelKey origin = grid_.blockOrigin(index);
+    const int key[3] = {origin.k[0], origin.k[1], origin.k[2]};
+    words_ = &grid_.words[index * MarkGrid::kWordsPerBlock];
+    base_[0] = key[0], base_[1] = key[1], base_[2] = key[2];
+    node(key, kBlockSide);
+  }
+
+ private:
+  void node(const int key[3], int size) {
+    ++counters.boxes;
+    if (size == 1 && key[0] == v_.origin_key[0] && key[1] == v_.origin_key[1] &&
+        key[2] == v_.origin_key[2])
+      return;  // the caller marks the origin's voxel
+    BoxView b;
+    viewBox(v_, key, size, b);
+    if (b.count == 0) return;
+    int r[4];
+    bool inside;
+    if (!cellRect(v_, b, r, inside)) return;
+    float lo, hi;
+    lengthBounds(s_, r[0], r[1], r[2], r[3], lo, hi);
+    if (double(hi) < b.d_min * (1.0 - kRelative) - kAbsolute) return;  // no ray gets this far
+    if (inside && double(lo) > b.d_max * (1.0 + kRelative) + kAbsolute &&
+        v_.min_focal * 0.5 * v_.resolution >= kCover * b.d_max) {
+      markBox(key, size);
+      return;
+    }
+    if (size > 1) {
+      const int h = size / 2;
+      for (int c = 0; c < 8; ++c) {
+        const int child[3] = {key[0] + (c & 1 ? h : 0), key[1] + (c & 2 ? h : 0),
+                              key[2] + (c & 4 ? h : 0)};
+        node(child, h);
+      }
+      return;
+    }
+    VoxelKey k;
+    for (int a = 0; a < 3; ++a) k.k[a] = std::uint16_t(key[a]);
+    if (hits_ && hits_->marked(k))
+      return;  // gets the occupied update: its free mark would not be used
+    if (voxelVisited(key, b)) markBox(key, 1);
+  }
+
+  void markBox(const int key[3], int size) {
+    const int ox = key[0] - base_[0], oy = key[1] - base_[1], oz = key[2] - base_[2];
+    const std::uint64_t row = ((std::uint64_t(1) << size) - 1) << ox;
+    std::uint64_t mask = 0;
+    for (int y = oy; y < oy + size; ++y) mask |= row << (kBlockSide * y);
+    for (int z = oz; z < oz + size; ++z) words_[z] |= mask;
+  }
+
+  // The voxel's projection (a convex polygon, clipped to the image) searched through the length
+  // pyramid: tiles it misses, or whose rays all end before the voxel, are skipped; a tile inside it
+  // whose rays all pass beyond the voxel decides "visited"; single cells test their rays with the
+  // exact rule.
+  bool voxelVisited(const int key[3], const BoxView& b) {
+    ++counters.voxel_tests;
+    Point2 poly[40];
+    const int n = clippedHull(b, v_.width + kPixelMargin, v_.height + kPixelMargin, poly);
+    if (n == 0) return false;
+    Search q;
+    q.poly = poly;
+    q.n = n;
+    q.reach = float(b.d_min * (1.0 - kRelative) - kAbsolute);
+    q.beyond = b.d_max * (1.0 + kRelative) + kAbsolute;
+    for (int a = 0; a < 3; ++a) q.delta[a] = key[a] - v_.origin_key[a];
+    q.x_lo = q.y_lo = 1e300, q.x_hi = q.y_hi = -1e300;
+    for (int i = 0; i < n; ++i) {
+      q.x_lo = std::min(q.x_lo, poly[i].x), q.x_hi = std::max(q.x_hi, poly[i].x);
+      q.y_lo = std::min(q.y_lo, poly[i].y), q.y_hi = std::max(q.y_hi, poly[i].y);
+      const Point2& p = poly[i];
+      const Point2& r = poly[(i + 1) % n];
+      const double nx = -(r.y - p.y), ny = r.x - p.x, len = std::hypot(nx, ny);
+      q.edge[i] = len > 0.0 ? Edge{nx / len, ny / len, -(nx * p.x + ny * p.y) / len}
+                            : Edge{0.0, 0.0, 1.0};  // a repeated vertex: no constraint
+    }
+    q.proper = n >= 3;
+    const int c0 = std::max(0, int(std::floor(q.x_lo - kPixelMargin)));
+    const int c1 = std::min(v_.width - 1, int(std::floor(q.x_hi + kPixelMargin)));
+    const int r0 = std::max(0, int(std::floor(q.y_lo - kPixelMargin)));
+    const int r1 = std::min(v_.height - 1, int(std::floor(q.y_hi + kPixelMargin)));
+    if (c0 > c1 || r0 > r1) return false;
+    // The ray through the projection's centroid usually settles it.
+    Point2 centroid{0.0, 0.0};
+    for (int i = 0; i < n; ++i) centroid.x += poly[i].x / n, centroid.y += poly[i].y / n;
+    const int cx = std::clamp(int(std::floor(centroid.x)), 0, v_.width - 1);
+    const int cy = std::clamp(int(std::floor(centroid.y)), 0, v_.height - 1);
+    if (cellRays(q, std::size_t(cy) * v_.width + cx)) return true;
+    // Breadth first through the pyramid, so a tile inside the projection is found at the coarsest
+    // level before any cell is opened.
+    int l = 0;
+    while (l + 1 < int(s_.levels.size()) && ((c1 >> l) - (c0 >> l) > 1 || (r1 >> l) - (r0 >> l) > 1))
+      ++l;
+    current_.clear();
+    for (int ty = r0 >> l; ty <= (r1 >> l); ++ty)
+      for (int tx = c0 >> l; tx <= (c1 >> l); ++tx) current_.push_back({tx, ty});
+    for (; l >= 0; --l) {
+      const ProjectiveScratch::Level& level = s_.levels[std::size_t(l)];
+      next_.clear();
+      for (const Tile& t : current_) {
+        const int verdict = tile(q, l, t);
+        if (verdict == 1) return true;
+        if (verdict < 0) continue;
+        if (l == 0) {
+          if (!(t.x == cx && t.y == cy) && cellRays(q, std::size_t(t.y) * level.width + t.x))
+            return true;
+          continue;
+        }
+        const ProjectiveScratch::Level& finer = s_.levels[std::size_t(l - 1)];
+        for (int y = 2 * t.y; y <= std::min(2 * t.y + 1, finer.height - 1); ++y)
+          for (int x = 2 * t.x; x <= std::min(2 * t.x + 1, finer.width - 1); ++x)
+            next_.push_back({x, y});
+      }
+      current_.swap(next_);
+    }
+    return false;
+  }
+
+  struct Edge {
+    double nx, ny, c;  // signed distance nx x + ny y + c, positive inside
+  };
+  struct Search {
+    const Point2* poly;
+    int n;
+    Edge edge[40];
+    bool proper;
+    double x_lo, x_hi, y_lo, y_hi;
+    float reach;
+    double beyond;
+    int delta[3];
+  };
+
+  struct Tile {
+    int x, y;
+  };
+
+  // 1: the tile lies inside the projection and all its rays pass beyond the voxel (visited);
+  // -1: it misses the projection or its rays all end before the voxel; 0: open it.
+  int tile(const Search& q, int l, const Tile& tl) {
+    const ProjectiveScratch::Level& level = s_.levels[std::size_t(l)];
+    const std::size_t t = std::size_t(tl.y) * level.width + tl.x;
+    if (level.hi[t] < q.reach) return -1;
+    const double x0 = double(tl.x << l), y0 = double(tl.y << l);
+    const double x1 = std::min(double((tl.x + 1) << l), double(v_.width));
+    const double y1 = std::min(double((tl.y + 1) << l), double(v_.height));
+    if (x1 < q.x_lo - kPixelMargin || x0 > q.x_hi + kPixelMargin || y1 < q.y_lo - kPixelMargin ||
+        y0 > q.y_hi + kPixelMargin)
+      return -1;
+    if (!q.proper) return 0;
+    bool inside = true;
+    for (int i = 0; i < q.n; ++i) {
+      const Edge& e = q.edge[i];
+      const double a = e.nx * x0 + e.ny * y0 + e.c, b = e.nx * x1 + e.ny * y0 + e.c;
+      const double c = e.nx * x0 + e.ny * y1 + e.c, d = e.nx * x1 + e.ny * y1 + e.c;
+      if (std::max(std::max(a, b), std::max(c, d)) < -kPixelMargin) return -1;
+      if (std::min(std::min(a, b), std::min(c, d)) <= kPixelMargin) inside = false;
+    }
+    return inside && double(level.lo[t]) > q.beyond ? 1 : 0;
+  }
+
+  // The exact rule for the rays of one cell.
+  bool cellRays(const Search& q, std::size_t cell) {
+    if (s_.levels[0].hi[cell] < q.reach) return false;
+    for (std::uint32_t j = s_.cell_start[cell]; j < s_.cell_start[cell + 1]; ++j) {
+      const std::uint32_t ray = s_.sorted[j];
+      const std::uint8_t octant = s_.prepared.octant[ray];
+      int steps[3];
+      bool ahead = true;
+      for (int a = 0; a < 3; ++a) {
+        steps[a] = (octant >> a) & 1 ? q.delta[a] : -q.delta[a];
+        ahead = ahead && steps[a] >= 0;
+      }
+      if (!ahead) continue;
+      ++counters.ray_tests;
+      if (rayVisits(rayTimes(s_.prepared, origin_, v_.resolution, ray), steps, counters.exact))
+        return true;
+    }
+    return false;
+  }
+
+  std::vector<Tile> current_, next_;
+  const View& v_;
+  const ProjectiveScratch& s_;
+  const Eigen::Vector3f origin_;
+  const MarkGrid* hits_;
+  MarkGrid& grid_;
+  std::uint64_t* words_ = nullptr;
+  int base_[3] = {0, 0, 0};
+};
+
+double secondsSince(std::chrono::steady_clock::time_point t0) {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+}
+
+}  // namespace
+
+bool markRaysProjective(const KeyCoder& coder, const Eigen::Vector3f& origin,
+                        std::span<const Eigen::Vector3f> ends,
+                        std::span<const std::uint8_t> hit_ends, const ScanProjection* projection,
+                        double reach, MarkGrid& grid, ProjectiveScratch& scratch) {
+  const auto t_start = std::chrono::steady_clock::now();
+  const double res = coder.resolution();
+  int near_faces = 0;
+  for (int a = 0; a < 3; ++a) {
+    const double f = double(origin[a]) / res, fraction = (f - std::floor(f)) * res;
+    if (fraction < kOriginMargin || res - fraction < kOriginMargin) ++near_faces;
+  }
+  if (near_faces >= 2) return false;
+  if (!grid.reset(coder, origin, reach)) return false;
+  PreparedRays& prepared = scratch.prepared;
+  if (!prepareRays(coder, origin, ends, prepared, false)) return false;
+  const std::size_t n = ends.size();
+  const ScanProjection p = projection ? *projection : virtualProjection(prepared);
+  if (p.width <= 0 || p.height <= 0) return false;
+
+  View v;
+  for (int i = 0; i < 3; ++i)
+    for (int j = 0; j < 3; ++j) v.r[i][j] = p.camera_R_world(i, j);
+  v.fx = p.fx, v.fy = p.fy, v.cx = p.cx, v.cy = p.cy;
+  v.width = p.width, v.height = p.height;
+  v.resolution = res;
+  v.min_focal = std::min(std::fabs(p.fx), std::fabs(p.fy));
+  for (int a = 0; a < 3; ++a) {
+    v.origin[a] = double(origin[a]);
+    v.origin_key[a] = prepared.origin_key.k[a];
+  }
+
+  const bool use_hits = !hit_ends.empty() && hit_ends.size() == n;
+  if (use_hits) {
+    scratch.hits.lo[0] = grid.lo[0], scratch.hits.lo[1] = grid.lo[1];
+    scratch.hits.lo[2] = grid.lo[2];
+    scratch.hits.blocks = grid.blocks;
+    scratch.hits.words.assign(grid.words.size(), 0);
+  }
+  // Cells: the projection of each traced ray's float direction.
+  scratch.cell_of.resize(n);
+  tbb::parallel_for(tbb::blocked_range<std::size_t>(0, n, 8192),
+                    [&](const tbb::blocked_range<std::size_t>& range) {
+                      for (std::size_t i = range.begin(); i < range.end(); ++i) {
+                        std::uint32_t& cell = scratch.cell_of[i];
+                        cell = kNoCell;
+                        if (use_hits && hit_ends[i]) {
+                          VoxelKey key;
+                          if (coder.key(ends[i].cast<double>(), key) && scratch.hits.contains(key))
+                            scratch.hits.mark(key);
+                        }
+                        if (prepared.kind[i] != PreparedRays::kTraced) continue;
+                        // Longer rays (no cut at the reach) could leave the grid: walked.
+                        if (prepared.length[i] > reach + res) continue;
+                        const auto& d = prepared.direction[i];
+                        double c[3];
+                        for (int k = 0; k < 3; ++k)
+                          c[k] = v.r[k][0] * d[0] + v.r[k][1] * d[1] + v.r[k][2] * d[2];
+                        const double norm = std::sqrt(c[0] * c[0] + c[1] * c[1] + c[2] * c[2]);
+                        if (!(c[2] >= kMinAxial * norm)) continue;
+                        const double u = v.fx * c[0] / c[2] + v.cx, w = v.fy * c[1] / c[2] + v.cy;
+                        if (!(u >= 0.0 && w >= 0.0 && u < v.width && w < v.height)) continue;
+                        cell = std::uint32_t(int(w) * v.width + int(u));
+                      }
+                    });
+  const std::size_t cells = std::size_t(v.width) * v.height;
+  scratch.cell_start.assign(cells + 1, 0);
+  scratch.fragile.clear();
+  std::size_t traced = 0;
+  for (std::size_t i = 0; i < n; ++i) {
+    if (scratch.cell_of[i] != kNoCell) {
+      ++scratch.cell_start[scratch.cell_of[i] + 1];
+      ++traced;
+    } else if (prepared.kind[i] != PreparedRays::kInOrigin) {
+      scratch.fragile.push_back(std::uint32_t(i));  // fragile, or outside the image
+    }
+  }
+  for (std::size_t c = 0; c < cells; ++c) scratch.cell_start[c + 1] += scratch.cell_start[c];
+  scratch.sorted.resize(traced);
+  {
+    std::vector<std::uint32_t>& fill = scratch.fill;
+    fill.assign(scratch.cell_start.begin(), scratch.cell_start.end() - 1);
+    for (std::size_t i = 0; i < n; ++i) {
+      const std::uint32_t c = scratch.cell_of[i];
+      if (c == kNoCell) continue;
+      scratch.sorted[fill[c]++] = std::uint32_t(i);
+    }
+  }
+  buildPyramid(scratch, v.width, v.height);
+  ProjectiveStats& stats = scratch.stats;
+  stats.rays += traced + scratch.fragile.size();
+  stats.fragile += scratch.fragile.size();
+  stats.prepare_seconds += secondsSince(t_start);
+  const auto t_walk = std::chrono::steady_clock::now();
+
+  std::atomic<std::size_t> boxes{0}, voxel_tests{0}, ray_tests{0}, exact{0};
+  if (traced > 0) {
+    const std::size_t blocks = grid.words.size() / MarkGrid::kWordsPerBlock;
+    tbb::parallel_for(tbb::blocked_range<std::size_t>(0, blocks, 4),
+                      [&](const tbb::blocked_range<std::size_t>& range) {
+                        BlockDecider decider(v, scratch, origin, use_hits ? &scratch.hits : nullptr,
+                                             grid);
+                        for (std::size_t b = range.begin(); b < range.end(); ++b) decider.block(b);
+                        boxes += decider.counters.boxes;
+                        voxel_tests += decider.counters.voxel_tests;
+                        ray_tests += decider.counters.ray_tests;
+                        exact += decider.counters.exact;
+                      });
+    grid.mark(prepared.origin_key);
+  }
+  std::atomic<bool> outside{false};
+  tbb::parallel_for(tbb::blocked_range<std::size_t>(0, scratch.fragile.size(), 64),
+                    [&](const tbb::blocked_range<std::size_t>& range) {
+                      for (std::size_t i = range.begin(); i < range.end(); ++i)
+                        if (!markWalk(coder, origin, ends[scratch.fragile[i]], grid))
+                          outside.store(true, std::memory_order_relaxed);
+                    });
+  stats.boxes += boxes.load();
+  stats.voxel_tests += voxel_tests.load();
+  stats.ray_tests += ray_tests.load();
+  stats.exact += exact.load();
+  stats.walk_seconds += secondsSince(t_walk);
+  return !outside.load();
+}
+
+}  // namespace nbv

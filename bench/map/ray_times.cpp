@@ -1,0 +1,136 @@
+#include "map/ray_times.h"
+
+#include <tbb/blocked_range.h>
+#include <tbb/parallel_for.h>
+
+#if defined(__SSE2__)
+#include <emmintrin.h>
+#endif
+
+#include <algorithm>
+#include <cmath>
+
+namespace nbv {
+
+bool prepareRays(const KeyCoder& coder, const Eigen::Vector3f& origin,
+                 std::span<const Eigen::Vector3f> ends, PreparedRays& rays, bool times) {
+  VoxelKey origin_key;
+  if (!coder.key(origin.cast<double>(), origin_key)) return false;
+  rays.origin_key = origin_key;
+  const std::size_t n = ends.size();
+  rays.times.resize(times ? n : 0);
+  rays.direction.resize(n);
+  rays.length.resize(n);
+  rays.kind.resize(n);
+  rays.octant.resize(n);
+  const double inverse = 1.0 / coder.resolution();
+  const double margin = kFaceMargin * inverse;
+  double* border_lo = rays.border_lo;
+  double* border_hi = rays.border_hi;
+  for (int k = 0; k < 3; ++k) {
+    const double centre = coder.centre(origin_key.k[k]);
+    border_lo[k] = centre + double(float(-1 * coder.resolution() * 0.5));
+    border_hi[k] = centre + double(float(1 * coder.resolution() * 0.5));
+  }
+  const double resolution = coder.resolution();
+  tbb::parallel_for(
+      tbb::blocked_range<std::size_t>(0, n, 4096),
+      [&](const tbb::blocked_range<std::size_t>& range) {
+        constexpr std::size_t kChunk = 256;
+        float dir[3][kChunk], length[kChunk];
+        double t0[3][kChunk], td[3][kChunk];
+        for (std::size_t c0 = range.begin(); c0 < range.end(); c0 += kChunk) {
+          const std::size_t m = std::min(kChunk, range.end() - c0);
+          for (std::size_t j = 0; j < m; ++j)
+            for (int k = 0; k < 3; ++k) dir[k][j] = ends[c0 + j][k] - origin[k];
+          std::size_t j = 0;
+#if defined(__SSE2__)
+          // The same IEEE operations four (float) or two (double) at a time: bit for bit rayStart.
+          const __m128d res2 = _mm_set1_pd(resolution);
+          const __m128d abs_mask = _mm_castsi128_pd(_mm_set1_epi64x(0x7fffffffffffffffLL));
+          for (; j + 4 <= m; j += 4) {
+            const __m128 x = _mm_loadu_ps(&dir[0][j]), y = _mm_loadu_ps(&dir[1][j]),
+                         z = _mm_loadu_ps(&dir[2][j]);
+            const __m128 len = _mm_sqrt_ps(
+                _mm_add_ps(_mm_add_ps(_mm_mul_ps(x, x), _mm_mul_ps(y, y)), _mm_mul_ps(z, z)));
+            _mm_storeu_ps(&length[j], len);
+            for (int k = 0; k < 3; ++k) {
+              const __m128 d = _mm_div_ps(_mm_loadu_ps(&dir[k][j]), len);
+              _mm_storeu_ps(&dir[k][j], d);
+              if (!times) continue;
+              const __m128d lo = _mm_set1_pd(border_lo[k] - double(origin[k]));
+              const __m128d hi = _mm_set1_pd(border_hi[k] - double(origin[k]));
+              for (int half = 0; half < 2; ++half) {
+                const __m128d dd = _mm_cvtps_pd(half ? _mm_movehl_ps(d, d) : d);
+                const __m128d positive = _mm_cmpgt_pd(dd, _mm_setzero_pd());
+                const __m128d b = _mm_or_pd(_mm_and_pd(positive, hi), _mm_andnot_pd(positive, lo));
+                _mm_storeu_pd(&t0[k][j + 2 * half], _mm_div_pd(b, dd));
+                _mm_storeu_pd(&td[k][j + 2 * half], _mm_div_pd(res2, _mm_and_pd(dd, abs_mask)));
+              }
+            }
+          }
+#endif
+          for (; j < m; ++j) {
+            length[j] = float(std::sqrt(
+                double(dir[0][j] * dir[0][j] + dir[1][j] * dir[1][j] + dir[2][j] * dir[2][j])));
+            for (int k = 0; k < 3; ++k) {
+              const float d = dir[k][j] / length[j];
+              dir[k][j] = d;
+              if (!times) continue;
+              t0[k][j] = ((d > 0.0f ? border_hi[k] : border_lo[k]) - double(origin[k])) / double(d);
+              td[k][j] = resolution / double(std::fabs(d));
+            }
+          }
+          for (std::size_t j = 0; j < m; ++j) {
+            const std::size_t i = c0 + j;
+            const Eigen::Vector3f& end = ends[i];
+            std::uint8_t& kind = rays.kind[i];
+            if (!end.allFinite()) {
+              kind = PreparedRays::kFragile;  // forEachRayKey decides
+              continue;
+            }
+            // The end key (as KeyCoder::key) and the end point's distance to its voxel's faces.
+            bool fragile = false, same = true;
+            for (int k = 0; k < 3; ++k) {
+              const double f = inverse * double(end[k]);
+              if (!(std::fabs(f) < 1e9)) {
+                fragile = true;
+                break;
+              }
+              const double whole = std::floor(f);
+              const int key = int(whole) + KeyCoder::kMaxValue;
+              if (key < 0 || key >= 2 * KeyCoder::kMaxValue) fragile = true;
+              same = same && key == int(origin_key.k[k]);
+              const double fraction = f - whole;
+              if (dir[k][j] == 0.0f || fraction < margin || fraction > 1.0 - margin) fragile = true;
+            }
+            if (fragile) {
+              kind = PreparedRays::kFragile;
+              continue;
+            }
+            if (same) {
+              kind = PreparedRays::kInOrigin;
+              continue;
+            }
+            kind = PreparedRays::kTraced;
+            int octant = 0;
+            for (int k = 0; k < 3; ++k) {
+              rays.direction[i][k] = dir[k][j];
+              octant |= (dir[k][j] > 0.0f ? 1 : 0) << k;
+            }
+            rays.length[i] = length[j];
+            rays.octant[i] = std::uint8_t(octant);
+            if (!times) continue;
+            RayTimes& r = rays.times[i];
+            for (int k = 0; k < 3; ++k) {
+              r.t0[k] = t0[k][j];
+              r.td[k] = td[k][j];
+            }
+            r.length = double(length[j]);
+          }
+        }
+      });
+  return true;
+}
+
+}  // namespace nbv
