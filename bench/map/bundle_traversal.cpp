@@ -209,7 +209,7 @@ bool markRayBundles(const KeyCoder& coder, const Eigen::Vector3f& origin,
                       for (std::size_t i = range.begin(); i < range.end(); ++i) {
                         const std::uint8_t kind = prepared.kind[i];
                         if (kind != PreparedRays::kTraced) {
-                          scratch.tile[i] = kind == PreparedRays::kFragile ? kFragile : kNoTile;
+                          scratch.tile[i] = kind == PreparedRays::kInOrigin ? kNoTile : kFragile;
                           continue;
                         }
                         const auto& d = prepared.direction[i];

@@ -251,10 +251,17 @@ int clippedHull(const BoxView& b, double hi_x, double hi_y, Point2* out) {
   }
   int m = std::max(k - 1, 1);
   if (n == 1) hull[0] = p[0], m = 1;
+  const double m0 = -kPixelMargin;
+  bool within = true;
+  for (int i = 0; i < m; ++i)
+    within = within && hull[i].x >= m0 && hull[i].y >= m0 && hull[i].x <= hi_x && hull[i].y <= hi_y;
+  if (within) {
+    std::copy(hull, hull + m, out);
+    return m;
+  }
   // Sutherland-Hodgman against the four sides of the (margin-widened) image.
   Point2 a[40], c[40];
   std::copy(hull, hull + m, a);
-  const double m0 = -kPixelMargin;
   auto clip = [&](int count, Point2* in, Point2* res, int axis, double bound, bool keep_below) {
     auto inside = [&](const Point2& q) {
       const double x = axis == 0 ? q.x : q.y;
@@ -368,7 +375,7 @@ class BlockDecider {
       q.y_lo = std::min(q.y_lo, poly[i].y), q.y_hi = std::max(q.y_hi, poly[i].y);
       const Point2& p = poly[i];
       const Point2& r = poly[(i + 1) % n];
-      const double nx = -(r.y - p.y), ny = r.x - p.x, len = std::hypot(nx, ny);
+      const double nx = -(r.y - p.y), ny = r.x - p.x, len = std::sqrt(nx * nx + ny * ny);
       q.edge[i] = len > 0.0 ? Edge{nx / len, ny / len, -(nx * p.x + ny * p.y) / len}
                             : Edge{0.0, 0.0, 1.0};  // a repeated vertex: no constraint
     }
@@ -486,6 +493,40 @@ class BlockDecider {
   int base_[3] = {0, 0, 0};
 };
 
+// The end of OctoMap's walk for a ray whose end point lies near a voxel face (PreparedRays::
+// kNearFace): the walk visits every path voxel that exits before `from` (the cells decide those,
+// with the ray's length set to `from`, since the end voxel cannot be entered before it) and, from
+// the voxel the line is in at time `from`, exactly what OctoMap's loop does: the k-fold sums give
+// its crossing times there bit for bit. False when a voxel lies outside the grid.
+bool walkTail(const RayTimes& r, const int step[3], const VoxelKey& origin_key,
+              const VoxelKey& end_key, double from, MarkGrid& grid) {
+  double t[3];
+  int k[3];
+  for (int a = 0; a < 3; ++a) {
+    double time = r.t0[a];
+    int n = 0;
+    while (time <= from) {
+      time += r.td[a];
+      ++n;
+    }
+    t[a] = time;
+    k[a] = int(origin_key.k[a]) + step[a] * n;
+  }
+  for (int guard = 0; guard < 3 * 2 * KeyCoder::kMaxValue; ++guard) {
+    VoxelKey key;
+    for (int a = 0; a < 3; ++a) key.k[a] = std::uint16_t(k[a]);
+    if (key == end_key) return true;
+    if (std::min(std::min(t[0], t[1]), t[2]) > r.length) return true;
+    if (!grid.contains(key)) return false;
+    grid.mark(key);
+    // OctoMap: x when t0 < t1 and t0 < t2; else y when t1 < t2; else z.
+    const int a = (t[0] < t[1] && t[0] < t[2]) ? 0 : (t[1] < t[2] ? 1 : 2);
+    k[a] += step[a];
+    t[a] += r.td[a];
+  }
+  return true;
+}
+
 double secondsSince(std::chrono::steady_clock::time_point t0) {
   return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
 }
@@ -530,7 +571,13 @@ bool markRaysProjective(const KeyCoder& coder, const Eigen::Vector3f& origin,
     scratch.hits.blocks = grid.blocks;
     scratch.hits.words.assign(grid.words.size(), 0);
   }
-  // Cells: the projection of each traced ray's float direction.
+  // Cells: the projection of each traced ray's float direction. A near-face ray's end voxel is
+  // entered at most a voxel diagonal before its length: its walk is exact up to twice that.
+  const double tail_back = 2.0 * std::sqrt(3.0) * res;
+  scratch.tails.clear();
+  for (std::size_t i = 0; i < n; ++i)
+    if (prepared.kind[i] == PreparedRays::kNearFace)
+      scratch.tails.push_back({std::uint32_t(i), prepared.length[i]});
   scratch.cell_of.resize(n);
   tbb::parallel_for(tbb::blocked_range<std::size_t>(0, n, 8192),
                     [&](const tbb::blocked_range<std::size_t>& range) {
@@ -542,16 +589,28 @@ bool markRaysProjective(const KeyCoder& coder, const Eigen::Vector3f& origin,
                           if (coder.key(ends[i].cast<double>(), key) && scratch.hits.contains(key))
                             scratch.hits.mark(key);
                         }
-                        if (prepared.kind[i] != PreparedRays::kTraced) continue;
+                        const std::uint8_t kind = prepared.kind[i];
+                        if (kind != PreparedRays::kTraced && kind != PreparedRays::kNearFace)
+                          continue;
+                        if (kind == PreparedRays::kNearFace) {
+                          // The cells decide its walk up to tail_from, walkTail the rest.
+                          const float from = prepared.length[i] - float(tail_back);
+                          if (!(from > 0.0f)) continue;  // short: walked whole
+                          prepared.length[i] = from;
+                        }
                         // Longer rays (no cut at the reach) could leave the grid: walked.
                         if (prepared.length[i] > reach + res) continue;
                         const auto& d = prepared.direction[i];
                         double c[3];
                         for (int k = 0; k < 3; ++k)
                           c[k] = v.r[k][0] * d[0] + v.r[k][1] * d[1] + v.r[k][2] * d[2];
-                        const double norm = std::sqrt(c[0] * c[0] + c[1] * c[1] + c[2] * c[2]);
-                        if (!(c[2] >= kMinAxial * norm)) continue;
-                        const double u = v.fx * c[0] / c[2] + v.cx, w = v.fy * c[1] / c[2] + v.cy;
+                        // c_z >= kMinAxial |c|, without the square root.
+                        if (!(c[2] > 0.0 && c[2] * c[2] >= kMinAxial * kMinAxial *
+                                                               (c[0] * c[0] + c[1] * c[1] +
+                                                                c[2] * c[2])))
+                          continue;
+                        const double inv = 1.0 / c[2];
+                        const double u = v.fx * c[0] * inv + v.cx, w = v.fy * c[1] * inv + v.cy;
                         if (!(u >= 0.0 && w >= 0.0 && u < v.width && w < v.height)) continue;
                         cell = std::uint32_t(int(w) * v.width + int(u));
                       }
@@ -608,6 +667,23 @@ bool markRaysProjective(const KeyCoder& coder, const Eigen::Vector3f& origin,
                         if (!markWalk(coder, origin, ends[scratch.fragile[i]], grid))
                           outside.store(true, std::memory_order_relaxed);
                     });
+  tbb::parallel_for(
+      tbb::blocked_range<std::size_t>(0, scratch.tails.size(), 64),
+      [&](const tbb::blocked_range<std::size_t>& range) {
+        for (std::size_t j = range.begin(); j < range.end(); ++j) {
+          const ProjectiveScratch::Tail& tail = scratch.tails[j];
+          if (scratch.cell_of[tail.ray] == kNoCell) continue;  // walked whole
+          const float from = prepared.length[tail.ray];
+          prepared.length[tail.ray] = tail.length;
+          const RayTimes r = rayTimes(prepared, origin, res, tail.ray);
+          const std::uint8_t octant = prepared.octant[tail.ray];
+          const int step[3] = {octant & 1 ? 1 : -1, octant & 2 ? 1 : -1, octant & 4 ? 1 : -1};
+          VoxelKey end_key;
+          if (!coder.key(ends[tail.ray].cast<double>(), end_key) ||
+              !walkTail(r, step, prepared.origin_key, end_key, double(from), grid))
+            outside.store(true, std::memory_order_relaxed);
+        }
+      });
   stats.boxes += boxes.load();
   stats.voxel_tests += voxel_tests.load();
   stats.ray_tests += ray_tests.load();

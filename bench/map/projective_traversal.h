@@ -11,7 +11,9 @@
 // the exact visit rule of ray_times.h (OctoMap's arithmetic) against the rays of their footprint
 // until one visits. Margins of 1e-6 (relative) on distances and 1e-3 pixel on footprints cover
 // the float direction and the double arithmetic; they only make a box undecided, never wrong.
-// Fragile rays (ray_times.h) and rays outside the image take OctoMap's walk. Boxes run in parallel
+// Rays whose end lies near a voxel face are decided this way up to two voxel diagonals before
+// their end and walked from there with OctoMap's loop (bit-exact crossing times); other fragile
+// rays (ray_times.h) and rays outside the image take OctoMap's whole walk. Boxes run in parallel
 // and each writes only its own block's marks, so the result does not depend on the thread count.
 //
 // Cost: the pyramid decides the free space in front of surfaces by the block and the space behind
@@ -57,6 +59,11 @@ struct ProjectiveScratch {
   std::vector<std::uint32_t> fill;         // write cursors of the sort
   std::vector<std::uint32_t> sorted;       // traced rays (input index) in cell order
   std::vector<std::uint32_t> fragile;
+  struct Tail {
+    std::uint32_t ray;
+    float length;  // its true length (the cells see a shorter one)
+  };
+  std::vector<Tail> tails;  // near-face rays: cells up to a point, then walkTail
   MarkGrid hits;  // end voxels of rays that end in range (with hit_ends)
   // Pyramid of per-cell length bounds, level 0 = cells; an empty cell has min 0 and max 0.
   struct Level {

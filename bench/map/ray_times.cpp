@@ -90,7 +90,7 @@ bool prepareRays(const KeyCoder& coder, const Eigen::Vector3f& origin,
               continue;
             }
             // The end key (as KeyCoder::key) and the end point's distance to its voxel's faces.
-            bool fragile = false, same = true;
+            bool fragile = false, near_face = false, same = true;
             for (int k = 0; k < 3; ++k) {
               const double f = inverse * double(end[k]);
               if (!(std::fabs(f) < 1e9)) {
@@ -102,17 +102,18 @@ bool prepareRays(const KeyCoder& coder, const Eigen::Vector3f& origin,
               if (key < 0 || key >= 2 * KeyCoder::kMaxValue) fragile = true;
               same = same && key == int(origin_key.k[k]);
               const double fraction = f - whole;
-              if (dir[k][j] == 0.0f || fraction < margin || fraction > 1.0 - margin) fragile = true;
+              if (dir[k][j] == 0.0f) fragile = true;
+              if (fraction < margin || fraction > 1.0 - margin) near_face = true;
             }
             if (fragile) {
               kind = PreparedRays::kFragile;
               continue;
             }
-            if (same) {
+            if (same && !near_face) {
               kind = PreparedRays::kInOrigin;
               continue;
             }
-            kind = PreparedRays::kTraced;
+            kind = near_face ? PreparedRays::kNearFace : PreparedRays::kTraced;
             int octant = 0;
             for (int k = 0; k < 3; ++k) {
               rays.direction[i][k] = dir[k][j];
@@ -120,7 +121,7 @@ bool prepareRays(const KeyCoder& coder, const Eigen::Vector3f& origin,
             }
             rays.length[i] = length[j];
             rays.octant[i] = std::uint8_t(octant);
-            if (!times) continue;
+            if (!times || near_face) continue;
             RayTimes& r = rays.times[i];
             for (int k = 0; k < 3; ++k) {
               r.t0[k] = t0[k][j];

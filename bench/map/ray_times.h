@@ -50,6 +50,8 @@ struct PreparedRays {
     kTraced,    // leaves the origin's voxel; decided by the exact rule
     kFragile,   // OctoMap's own walk decides (end near a face, zero component, not finite, ...)
     kInOrigin,  // ends in the origin's voxel: visits nothing
+    kNearFace,  // fragile only because its end lies within kFaceMargin of a face (direction,
+                // length and octant are set, times are not)
   };
   VoxelKey origin_key;
   double border_lo[3], border_hi[3];           // the origin voxel's walk borders

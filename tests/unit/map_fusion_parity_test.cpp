@@ -27,9 +27,14 @@ constexpr double kRes = 0.4;
 // the box [-6.1, 9.05] x [-5.13, 7.07] x [-2.06, 4.11] (walls off the voxel faces; so neighbouring
 // rays have neighbouring directions and end points, like a rendered depth image), optionally
 // perturbed per ray.
+// `on_faces`: the walls lie on voxel faces instead (like a floor at z = 0), so most end points are
+// within float rounding of a face.
 std::vector<Eigen::Vector3f> fan(const Eigen::Vector3f& origin, double yaw, int w, int h,
-                                 Rng* jitter = nullptr) {
-  const Eigen::Vector3d lo(-6.1, -5.13, -2.06), hi(9.05, 7.07, 4.11);
+                                 Rng* jitter = nullptr, bool on_faces = false) {
+  const Eigen::Vector3d lo = on_faces ? Eigen::Vector3d(-6.0, -5.2, -2.0)
+                                      : Eigen::Vector3d(-6.1, -5.13, -2.06);
+  const Eigen::Vector3d hi = on_faces ? Eigen::Vector3d(8.8, 7.2, 4.0)
+                                      : Eigen::Vector3d(9.05, 7.07, 4.11);
   std::vector<Eigen::Vector3f> points;
   for (int y = 0; y < h; ++y)
     for (int x = 0; x < w; ++x) {
@@ -257,6 +262,21 @@ TEST(FusionParity, ProjectiveSkipsOnlyHitVoxels) {
     }
   for (std::uint64_t k : got) EXPECT_TRUE(reference.count(k));
   EXPECT_GT(skipped, 0u);
+}
+
+// Walls on voxel faces: the end points are "near face" rays, decided by the cells up to two voxel
+// diagonals before their end and walked from there.
+TEST(FusionParity, ProjectiveMatchesWithEndsOnVoxelFaces) {
+  const KeyCoder coder(kRes);
+  for (const Eigen::Vector3f& o : {Eigen::Vector3f(0.13f, 0.37f, 1.05f),
+                                   Eigen::Vector3f(2.61f, -1.9f, 0.77f)}) {
+    const auto ends = cut(o, fan(o, 0.7, 160, 90, nullptr, true), 12.0f);
+    MarkGrid grid;
+    ProjectiveScratch scratch;
+    ASSERT_TRUE(markRaysProjective(coder, o, ends, {}, nullptr, 12.0, grid, scratch));
+    EXPECT_EQ(marked(grid), referenceUnion(coder, o, ends)) << o.transpose();
+    EXPECT_GT(scratch.tails.size(), ends.size() / 4);  // most ends lie on a face
+  }
 }
 
 TEST(FusionParity, ProjectiveMatchesOnTiesAxesAndFaces) {
