@@ -261,12 +261,8 @@ bool markRayBundles(const KeyCoder& coder, const Eigen::Vector3f& origin,
   if (bundled > 0) grid.mark(origin_key);
   std::atomic<bool> outside{false};
   std::atomic<std::size_t> tests{0}, exact{0};
-  tbb::parallel_for(tbb::blocked_range<std::size_t>(0, scratch.fragile.size(), 64),
-                    [&](const tbb::blocked_range<std::size_t>& range) {
-                      for (std::size_t i = range.begin(); i < range.end(); ++i)
-                        if (!markWalk(coder, origin, ends[scratch.fragile[i]], grid))
-                          outside.store(true, std::memory_order_relaxed);
-                    });
+  if (!markWalks(coder, origin, ends, scratch.fragile, grid))
+    outside.store(true, std::memory_order_relaxed);
   tbb::parallel_for(
       tbb::blocked_range<std::size_t>(0, scratch.bundle_start.size() - 1, 1),
       [&](const tbb::blocked_range<std::size_t>& range) {

@@ -661,12 +661,8 @@ bool markRaysProjective(const KeyCoder& coder, const Eigen::Vector3f& origin,
     grid.mark(prepared.origin_key);
   }
   std::atomic<bool> outside{false};
-  tbb::parallel_for(tbb::blocked_range<std::size_t>(0, scratch.fragile.size(), 64),
-                    [&](const tbb::blocked_range<std::size_t>& range) {
-                      for (std::size_t i = range.begin(); i < range.end(); ++i)
-                        if (!markWalk(coder, origin, ends[scratch.fragile[i]], grid))
-                          outside.store(true, std::memory_order_relaxed);
-                    });
+  if (!markWalks(coder, origin, ends, scratch.fragile, grid))
+    outside.store(true, std::memory_order_relaxed);
   tbb::parallel_for(
       tbb::blocked_range<std::size_t>(0, scratch.tails.size(), 64),
       [&](const tbb::blocked_range<std::size_t>& range) {

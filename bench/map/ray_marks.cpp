@@ -39,6 +39,19 @@ bool markWalk(const KeyCoder& coder, const Eigen::Vector3f& origin, const Eigen:
   return inside;
 }
 
+bool markWalks(const KeyCoder& coder, const Eigen::Vector3f& origin,
+               std::span<const Eigen::Vector3f> ends, std::span<const std::uint32_t> which,
+               MarkGrid& grid) {
+  std::atomic<bool> failed{false};
+  tbb::parallel_for(tbb::blocked_range<std::size_t>(0, which.size(), 64),
+                    [&](const tbb::blocked_range<std::size_t>& r) {
+                      for (std::size_t i = r.begin(); i < r.end(); ++i)
+                        if (!markWalk(coder, origin, ends[which[i]], grid))
+                          failed.store(true, std::memory_order_relaxed);
+                    });
+  return !failed.load();
+}
+
 bool markRays(const KeyCoder& coder, const Eigen::Vector3f& origin,
               std::span<const Eigen::Vector3f> ends, double reach, MarkGrid& grid) {
   if (!grid.reset(coder, origin, reach)) return false;

@@ -73,6 +73,11 @@ struct MarkGrid {
 bool markWalk(const KeyCoder& coder, const Eigen::Vector3f& origin, const Eigen::Vector3f& end,
               MarkGrid& grid);
 
+// markWalk for the rays ends[i], i in `which`, in parallel. False when one leaves the grid.
+bool markWalks(const KeyCoder& coder, const Eigen::Vector3f& origin,
+               std::span<const Eigen::Vector3f> ends, std::span<const std::uint32_t> which,
+               MarkGrid& grid);
+
 // Resets `grid` around `origin` (see MarkGrid::reset) and marks the voxels each ray origin ->
 // ends[i] crosses, one OctoMap traversal per ray, rays in parallel (end voxel excluded). Returns
 // false when the box would leave the key space or a ray leaves the box (then the marks are
