@@ -25,6 +25,16 @@ namespace nbv {
 namespace {
 
 namespace fs = std::filesystem;
+
+MapConfig mapConfigOf(const RunConfig& c, const ClassSet& classes) {
+  MapConfig m{c.map_resolution, c.occupied_threshold, 0.5f, classes, 10.0f};
+  using Traversal = MapConfig::Traversal;
+  m.parallel_fusion = c.fusion_traversal != "serial";
+  m.traversal = c.fusion_traversal == "bundles" ? Traversal::kBundles
+                : c.fusion_traversal == "rays"  ? Traversal::kRays
+                                                : Traversal::kProjective;
+  return m;
+}
 using Clock = std::chrono::steady_clock;
 
 double msSince(Clock::time_point t0) {
@@ -72,7 +82,7 @@ struct Episode::State {
       : config(c),
         logger(log),
         world(c.scene_path, c.map_resolution),
-        map(MapConfig{c.map_resolution, c.occupied_threshold, 0.5f, world.scene().classes, 10.0f}),
+        map(mapConfigOf(c, world.scene().classes)),
         map_view(map, world.scene().workspace),
         collision(map) {
     const SceneDescription& scene = world.scene();

@@ -177,8 +177,16 @@ RunConfig loadRunConfig(const std::string& path, const std::vector<Override>& ov
     c.uav.yaw_rate = r.positive<double>(u, "yaw_rate", "uav.yaw_rate", c.uav.yaw_rate);
   }
   if (const auto f = root["fusion"]) {
-    r.checkKeys(f, "fusion", {"pixel_stride"});
+    r.checkKeys(f, "fusion", {"pixel_stride", "traversal"});
     c.fusion_pixel_stride = r.positive<int>(f, "pixel_stride", "fusion.pixel_stride", 1);
+    c.fusion_traversal =
+        r.get<std::string>(f, "traversal", "fusion.traversal", c.fusion_traversal);
+    if (c.fusion_traversal != "projective" && c.fusion_traversal != "bundles" &&
+        c.fusion_traversal != "rays" && c.fusion_traversal != "serial")
+      throw ConfigError(r.where(f["traversal"], "fusion.traversal") +
+                        ": key 'fusion.traversal': expected 'projective', 'bundles', 'rays' or "
+                        "'serial', got '" +
+                        c.fusion_traversal + "'");
   }
   if (const auto v = root["view_gain"]) {
     r.checkKeys(v, "view_gain", {"evaluator", "ray_stride", "angular_step"});

@@ -43,6 +43,8 @@ struct RunConfig {
   Rig rig;
   UavConfig uav;
   int fusion_pixel_stride = 1;  // use every n-th pixel in x and y when fusing
+  // Free-space pass: projective, bundles, rays or serial; all give the identical map (speed only).
+  std::string fusion_traversal = "projective";
   // 'grid' (all yaws in one pass, visibility by dynamic programming, values cached per map
   // revision), 'panorama' (all yaws from one set of rays) or 'pixel_rays' (rays per yaw).
   std::string view_gain_evaluator = "grid";

@@ -166,6 +166,7 @@ nlohmann::json buildSummary(const RunConfig& config, const SceneDescription& sce
   s["class_occupied"] = occ;
   s["class_surface_voxels"] = gt;
   s["inverse_model"] = inverse_model;
+  s["fusion_traversal"] = config.fusion_traversal;  // the same map on every path; speed only
   for (const auto& p : plugins) s[p.kind] = {{"type", p.type}, {"params", p.params}};
   return s;
 }

@@ -55,6 +55,7 @@
 #include <limits>
 #include <sstream>
 #include <stdexcept>
+#include <tuple>
 
 #include "map/bundle_traversal.h"
 #include "map/log_odds.h"
@@ -105,6 +106,21 @@ struct SemanticMap::Storage {
   BundleScratch bundles;
   ProjectiveScratch projective;
   FusionProfile profile;
+
+  // The blocks in key order (z, y, x), for sums and files that must not depend on the order the
+  // blocks were created in (the fusion paths create them in different orders).
+  mutable std::vector<const VoxelBlock*> ordered;
+  const std::vector<const VoxelBlock*>& orderedBlocks() const {
+    if (ordered.size() != blocks.blocks().size()) {
+      ordered.clear();
+      for (const auto& b : blocks.blocks()) ordered.push_back(b.get());
+      std::sort(ordered.begin(), ordered.end(), [](const VoxelBlock* a, const VoxelBlock* b) {
+        return std::tie(a->origin[2], a->origin[1], a->origin[0]) <
+               std::tie(b->origin[2], b->origin[1], b->origin[0]);
+      });
+    }
+    return ordered;
+  }
 
   void update(VoxelBlock& block, int index, float delta, const InverseModel& model) {
     float& l = block.log_odds[index];
@@ -494,7 +510,7 @@ MapCounts SemanticMap::counts(const Bounds& bounds) const {
 
   std::size_t observed_inside = 0;
   const int num_classes = numClasses();
-  for (const auto& block : storage_->blocks.blocks()) {
+  for (const VoxelBlock* block : storage_->orderedBlocks()) {
     bool overlaps = true;
     for (int a = 0; a < 3; ++a)
       overlaps =
@@ -541,7 +557,7 @@ SurfaceMatch SemanticMap::compareSurface(std::span<const VoxelKey> surface, int 
 void SemanticMap::forEachObserved(
     const std::function<void(const VoxelKey&, const VoxelState&)>& fn) const {
   const int num_classes = numClasses();
-  for (const auto& block : storage_->blocks.blocks())
+  for (const VoxelBlock* block : storage_->orderedBlocks())
     for (int v = 0; v < kBlockVoxels; ++v)
       if (block->flags[v] & kObservedFlag)
         fn(block->key(v), storage_->state(*block, v, num_classes));
@@ -571,7 +587,7 @@ void SemanticMap::writeOt(const std::string& path,
   tree.setClampingThresMax(1.0);
   tree.setOccupancyThres(decimal(config_.occupied_threshold));
   const std::uint8_t grey = 128;
-  for (const auto& block : storage_->blocks.blocks()) {
+  for (const VoxelBlock* block : storage_->orderedBlocks()) {
     for (int v = 0; v < kBlockVoxels; ++v) {
       if (!(block->flags[v] & kObservedFlag)) continue;
       const octomap::OcTreeKey key = toOctomap(block->key(v));
@@ -673,7 +689,7 @@ void SemanticMap::write(const std::string& path) const {
     }
     put(out, std::uint64_t(revision_));
     put(out, std::uint64_t(storage_->observed));
-    for (const auto& block : storage_->blocks.blocks()) {
+    for (const VoxelBlock* block : storage_->orderedBlocks()) {
       for (int v = 0; v < kBlockVoxels; ++v) {
         if (!(block->flags[v] & kObservedFlag)) continue;
         const VoxelKey key = block->key(v);

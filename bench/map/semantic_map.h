@@ -119,7 +119,7 @@ class SemanticMap {
   // Compares the map with the ground-truth surface voxels of class `class_index`.
   SurfaceMatch compareSurface(std::span<const VoxelKey> surface, int class_index) const;
 
-  // Visits every observed voxel (unordered).
+  // Visits every observed voxel, in key order (blocks by z, y, x), whatever the fusion path.
   void forEachObserved(const std::function<void(const VoxelKey&, const VoxelState&)>& fn) const;
 
   // Exports. `colours` has one RGB (0..1) per class. Files are written to a temporary name and

@@ -7,6 +7,8 @@
 #include <fstream>
 #include <nlohmann/json.hpp>
 #include <sstream>
+#include <string>
+#include <vector>
 
 #include "cli_runner.h"
 
@@ -67,6 +69,40 @@ TEST(CiDockRun, SixtyStepsAtM3AreSafeGrowTheMapAndRepeatExactly) {
     }
   EXPECT_EQ(slurp(a / "trajectory.csv"), slurp(b / "trajectory.csv"));
   EXPECT_EQ(slurp(a / "map.ply"), slurp(b / "map.ply"));
+}
+
+// The free-space passes are exact, so the same run follows the same path and builds the same map
+// whichever one fuses it.
+TEST(CiDockRun, EveryFreeSpacePassGivesTheSameRun) {
+  std::vector<fs::path> outs;
+  for (const char* traversal : {"projective", "bundles", "serial"}) {
+    outs.push_back(scratch(std::string("ci_dock_traversal_") + traversal));
+    const Result r = runCli("-q run " + kConfig + " --steps 12 --seed 3 --set rig=M3 --set " +
+                            "fusion.traversal=" + traversal + " --out " + outs.back().string());
+    ASSERT_EQ(r.code, 0) << r.output;
+    const auto summary = nlohmann::json::parse(slurp(outs.back() / "summary.json"));
+    EXPECT_EQ(summary["fusion_traversal"], traversal);
+  }
+  const Csv first = readCsv(outs[0] / "metrics.csv");
+  for (std::size_t i = 1; i < outs.size(); ++i) {
+    EXPECT_EQ(slurp(outs[0] / "trajectory.csv"), slurp(outs[i] / "trajectory.csv")) << i;
+    EXPECT_EQ(slurp(outs[0] / "map.ply"), slurp(outs[i] / "map.ply")) << i;
+    const Csv other = readCsv(outs[i] / "metrics.csv");
+    ASSERT_EQ(first.header, other.header);
+    ASSERT_EQ(first.rows.size(), other.rows.size());
+    for (std::size_t r = 0; r < first.rows.size(); ++r)
+      for (std::size_t c = 0; c < first.header.size(); ++c) {
+        const std::string& col = first.header[c];
+        if (col.size() > 3 && col.substr(col.size() - 3) == "_ms") continue;
+        ASSERT_EQ(first.rows[r][c], other.rows[r][c]) << i << " row " << r << " column " << col;
+      }
+  }
+  const fs::path bad = scratch("ci_dock_traversal_bad");
+  const Result r = runCli("run " + kConfig + " --set fusion.traversal=fast --out " + bad.string());
+  EXPECT_EQ(r.code, 2) << r.output;
+  EXPECT_NE(r.output.find("fusion.traversal"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("'fast'"), std::string::npos) << r.output;
+  EXPECT_FALSE(fs::exists(bad));
 }
 
 TEST(CliErrors, UnknownConfigKeyNamesFileLineAndKey) {
