@@ -28,6 +28,18 @@ const std::string& kConfig = nbv::test::kCiDockConfig;
 
 // The acceptance run: 60 iterations at M3, twice with the same seed (one test, so the two runs
 // are made once however the tests are scheduled).
+// Every column but the timings (*_ms) equal, row for row.
+void expectSameMetrics(const Csv& a, const Csv& b) {
+  ASSERT_EQ(a.header, b.header);
+  ASSERT_EQ(a.rows.size(), b.rows.size());
+  for (std::size_t r = 0; r < a.rows.size(); ++r)
+    for (std::size_t c = 0; c < a.header.size(); ++c) {
+      const std::string& col = a.header[c];
+      if (col.size() > 3 && col.substr(col.size() - 3) == "_ms") continue;
+      ASSERT_EQ(a.rows[r][c], b.rows[r][c]) << "row " << r << " column " << col;
+    }
+}
+
 TEST(CiDockRun, SixtyStepsAtM3AreSafeGrowTheMapAndRepeatExactly) {
   const fs::path a = scratch("ci_dock_a"), b = scratch("ci_dock_b");
   const Result ra =
@@ -58,15 +70,7 @@ TEST(CiDockRun, SixtyStepsAtM3AreSafeGrowTheMapAndRepeatExactly) {
   const Result rb =
       runCli("-q run " + kConfig + " --steps 60 --seed 5 --set rig=M3 --out " + b.string());
   ASSERT_EQ(rb.code, 0) << rb.output;
-  const Csv y = readCsv(b / "metrics.csv");
-  ASSERT_EQ(m.header, y.header);
-  ASSERT_EQ(m.rows.size(), y.rows.size());
-  for (std::size_t r = 0; r < m.rows.size(); ++r)
-    for (std::size_t c = 0; c < m.header.size(); ++c) {
-      const std::string& col = m.header[c];
-      if (col.size() > 3 && col.substr(col.size() - 3) == "_ms") continue;
-      ASSERT_EQ(m.rows[r][c], y.rows[r][c]) << "row " << r << " column " << col;
-    }
+  expectSameMetrics(m, readCsv(b / "metrics.csv"));
   EXPECT_EQ(slurp(a / "trajectory.csv"), slurp(b / "trajectory.csv"));
   EXPECT_EQ(slurp(a / "map.ply"), slurp(b / "map.ply"));
 }
@@ -87,15 +91,7 @@ TEST(CiDockRun, EveryFreeSpacePassGivesTheSameRun) {
   for (std::size_t i = 1; i < outs.size(); ++i) {
     EXPECT_EQ(slurp(outs[0] / "trajectory.csv"), slurp(outs[i] / "trajectory.csv")) << i;
     EXPECT_EQ(slurp(outs[0] / "map.ply"), slurp(outs[i] / "map.ply")) << i;
-    const Csv other = readCsv(outs[i] / "metrics.csv");
-    ASSERT_EQ(first.header, other.header);
-    ASSERT_EQ(first.rows.size(), other.rows.size());
-    for (std::size_t r = 0; r < first.rows.size(); ++r)
-      for (std::size_t c = 0; c < first.header.size(); ++c) {
-        const std::string& col = first.header[c];
-        if (col.size() > 3 && col.substr(col.size() - 3) == "_ms") continue;
-        ASSERT_EQ(first.rows[r][c], other.rows[r][c]) << i << " row " << r << " column " << col;
-      }
+    expectSameMetrics(first, readCsv(outs[i] / "metrics.csv"));
   }
   const fs::path bad = scratch("ci_dock_traversal_bad");
   const Result r = runCli("run " + kConfig + " --set fusion.traversal=fast --out " + bad.string());
