@@ -40,6 +40,7 @@
 #include "../../plugins/sensors/pinhole_rgbd/pinhole_rgbd.h"
 #include "bench_args.h"
 #include "bench_timing.h"
+#include "loop/frame_fusion.h"
 #include "loop/world.h"
 #include "map/log_odds.h"
 #include "map/semantic_map.h"
@@ -109,10 +110,7 @@ void prepare(bool quick) {
         Scan scan;
         scan.origin = f.world_T_camera.translation();
         scan.max_range = k.max_range;
-        scan.projection.camera_R_world = f.world_T_camera.rotation().transpose();
-        scan.projection.fx = k.fx, scan.projection.fy = k.fy;
-        scan.projection.cx = k.cx, scan.projection.cy = k.cy;
-        scan.projection.width = k.width, scan.projection.height = k.height;
+        scan.projection = cameraProjection(k, f.world_T_camera);
         for (int y = 0; y < f.height; ++y)
           for (int x = 0; x < f.width; ++x) {
             const std::size_t idx = std::size_t(y) * f.width + x;
@@ -288,9 +286,9 @@ void report() {
   const double scans = double(s.scans.size());
   std::printf("\nscene %s: %zu scans (M3, 512x288), %zu points, %.0f points/scan\n",
               s.scene_path.c_str(), s.scans.size(), s.points, double(s.points) / scans);
-  for (const char* n : {"octomap_exact", "octomap_discretized", "ours_hornung_serial",
-                        "ours_hornung_rays", "ours_hornung_bundles", "ours_hornung_1thread",
-                        "ours_hornung", "ours_gaussian_k5"})
+  for (const char* n :
+       {"octomap_exact", "octomap_discretized", "ours_hornung_serial", "ours_hornung_rays",
+        "ours_hornung_bundles", "ours_hornung_1thread", "ours_hornung", "ours_gaussian_k5"})
     std::printf("%-20s %8.2f ms/scan %8.2f Mpoints/s\n", n, 1e3 * get(n) / scans,
                 double(s.points) / get(n) / 1e6);
   std::printf("phases, ms/scan: endpoints rays traverse free_update hit_update\n");
@@ -298,20 +296,19 @@ void report() {
     const double k = 1e3 / double(std::max<std::size_t>(f.scans, 1));
     std::printf("%-20s %8.2f %6.2f %8.2f %11.2f %10.2f\n", name.c_str(), k * f.endpoints,
                 k * f.rays, k * f.traverse, k * f.free_update, k * f.hit_update);
+    if (f.rays_traced == 0) continue;
+    const double per = 1.0 / double(f.scans);
+    std::printf("%-20s per scan: %.0f rays traced (%.0f fragile), %.0f exact ties", "",
+                per * double(f.rays_traced), per * double(f.rays_fragile),
+                per * double(f.exact_ties));
     if (f.bundles > 0)
-      std::printf(
-          "%-20s per scan: %.0f rays traced (%.0f fragile), %.0f bundles, %.0f tests, "
-          "%.0f exact ties\n",
-          "", double(f.rays_traced) / f.scans, double(f.rays_fragile) / f.scans,
-          double(f.bundles) / f.scans, double(f.bundle_tests) / f.scans,
-          double(f.exact_ties) / f.scans);
+      std::printf(", %.0f bundles, %.0f tests", per * double(f.bundles),
+                  per * double(f.bundle_tests));
     if (f.boxes > 0)
-      std::printf(
-          "%-20s per scan: %.0f rays traced (%.0f fragile), %.0f boxes, %.0f voxels and %.0f "
-          "ray tests by the exact rule, %.0f exact ties, %zu fallbacks\n",
-          "", double(f.rays_traced) / f.scans, double(f.rays_fragile) / f.scans,
-          double(f.boxes) / f.scans, double(f.voxel_tests) / f.scans,
-          double(f.ray_tests) / f.scans, double(f.exact_ties) / f.scans, f.fallbacks);
+      std::printf(", %.0f boxes, %.0f voxels and %.0f ray tests by the exact rule, %zu fallbacks",
+                  per * double(f.boxes), per * double(f.voxel_tests), per * double(f.ray_tests),
+                  f.fallbacks);
+    std::printf("\n");
   }
 
   octomap::OcTree tree(kResolution);

@@ -15,6 +15,17 @@ void applyRigNoise(const SensorModel& sensor, const Rig& rig, std::uint64_t seed
   }
 }
 
+ScanProjection cameraProjection(const CameraIntrinsics& k, const Transform& world_T_camera,
+                                int stride) {
+  ScanProjection p;
+  p.camera_R_world = world_T_camera.rotation().transpose();
+  p.fx = k.fx / stride, p.fy = k.fy / stride;
+  p.cx = k.cx / stride, p.cy = k.cy / stride;
+  p.width = (k.width + stride - 1) / stride;
+  p.height = (k.height + stride - 1) / stride;
+  return p;
+}
+
 void FrameFusion::segment(Segmenter& segmenter, const Camera& camera, const Frame& frame,
                           int num_classes) {
   probs_.assign(std::size_t(frame.width) * frame.height * num_classes, 0.0f);
@@ -51,15 +62,8 @@ void FrameFusion::fuse(SemanticMap& map, const SensorModel& sensor, const Invers
   scan.hit_log_odds = hit_log_odds_;
   scan.class_probs = class_rows_;
   scan.max_range = camera.intrinsics.max_range;
-  // The camera's image, so the projective traversal finds one ray per pixel (with a stride, one
-  // per stride x stride pixels: a speed hint only, the map is the same).
-  const CameraIntrinsics& k = camera.intrinsics;
-  ScanProjection projection;
-  projection.camera_R_world = frame.world_T_camera.rotation().transpose();
-  projection.fx = k.fx / stride, projection.fy = k.fy / stride;
-  projection.cx = k.cx / stride, projection.cy = k.cy / stride;
-  projection.width = (k.width + stride - 1) / stride;
-  projection.height = (k.height + stride - 1) / stride;
+  const ScanProjection projection =
+      cameraProjection(camera.intrinsics, frame.world_T_camera, stride);
   scan.projection = &projection;
   map.insertScan(scan, inverse);
 }

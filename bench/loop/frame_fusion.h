@@ -20,6 +20,11 @@ namespace nbv {
 void applyRigNoise(const SensorModel& sensor, const Rig& rig, std::uint64_t seed, int iteration,
                    std::vector<Frame>& frames);
 
+// The camera's image as the projective traversal sorts rays into it (one ray per pixel; with a
+// stride, per stride x stride pixels). A speed hint only: the map does not depend on it.
+ScanProjection cameraProjection(const CameraIntrinsics& k, const Transform& world_T_camera,
+                                int stride = 1);
+
 // Buffers reused across frames and iterations.
 class FrameFusion {
  public:

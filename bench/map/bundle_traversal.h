@@ -30,21 +30,16 @@
 
 namespace nbv {
 
-struct BundleStats {
-  std::size_t rays = 0;     // rays that leave the origin's voxel
-  std::size_t fragile = 0;  // of them, walked one by one with OctoMap's traversal
+struct BundleStats : TraversalStats {
   std::size_t bundles = 0;
-  std::size_t tests = 0;         // bundle and ray decisions
-  std::size_t exact = 0;         // ties settled with the exact k-fold sum
-  double prepare_seconds = 0.0;  // per-ray set-up and the sort into tiles
-  double walk_seconds = 0.0;     // the bundle walks
+  std::size_t tests = 0;  // bundle and ray decisions
 };
 
 // Per-map scratch kept between scans, so a scan allocates nothing once warmed up.
 struct BundleScratch {
-  PreparedRays prepared;               // per input ray
+  PreparedRays prepared;              // per input ray
   std::vector<const RayTimes*> rays;  // the bundled ones, sorted by tile
-  std::vector<std::uint32_t> tile;  // per input ray; kNoTile when not bundled
+  std::vector<std::uint32_t> tile;    // per input ray; kNoTile when not bundled
   std::vector<std::uint32_t> tile_start;
   std::vector<std::uint32_t> fragile;
   std::vector<std::uint32_t> bundle_start;  // bundle b = rays[bundle_start[b], bundle_start[b+1])

@@ -9,6 +9,7 @@
 #include <chrono>
 #include <cmath>
 #include <limits>
+#include <mutex>
 
 #include "map/voxel_blocks.h"
 
@@ -290,17 +291,13 @@ int clippedHull(const BoxView& b, double hi_x, double hi_y, Point2* out) {
   return count;
 }
 
-struct Counters {
-  std::size_t boxes = 0, voxel_tests = 0, ray_tests = 0, exact = 0;
-};
-
 class BlockDecider {
  public:
   BlockDecider(const View& view, const ProjectiveScratch& s, const Eigen::Vector3f& origin,
                const MarkGrid* hits, MarkGrid& grid)
       : v_(view), s_(s), origin_(origin), hits_(hits), grid_(grid) {}
 
-  Counters counters;
+  ProjectiveStats counters;  // boxes, voxel_tests, ray_tests and exact
 
   void block(std::size_t index) {
     const VoxelKey origin = grid_.blockOrigin(index);
@@ -313,9 +310,12 @@ class BlockDecider {
  private:
   void node(const int key[3], int size) {
     ++counters.boxes;
-    if (size == 1 && key[0] == v_.origin_key[0] && key[1] == v_.origin_key[1] &&
-        key[2] == v_.origin_key[2])
-      return;  // the caller marks the origin's voxel
+    if (size == 1) {
+      VoxelKey k;
+      for (int a = 0; a < 3; ++a) k.k[a] = std::uint16_t(key[a]);
+      if (k == prepared_origin()) return;     // the caller marks the origin's voxel
+      if (hits_ && hits_->marked(k)) return;  // gets the occupied update: no free mark needed
+    }
     BoxView b;
     viewBox(v_, key, size, b);
     if (b.count == 0) return;
@@ -339,12 +339,10 @@ class BlockDecider {
       }
       return;
     }
-    VoxelKey k;
-    for (int a = 0; a < 3; ++a) k.k[a] = std::uint16_t(key[a]);
-    if (hits_ && hits_->marked(k))
-      return;  // gets the occupied update: its free mark would not be used
     if (voxelVisited(key, b)) markBox(key, 1);
   }
+
+  const VoxelKey& prepared_origin() const { return s_.prepared.origin_key; }
 
   void markBox(const int key[3], int size) {
     const int ox = key[0] - base_[0], oy = key[1] - base_[1], oz = key[2] - base_[2];
@@ -364,7 +362,6 @@ class BlockDecider {
     const int n = clippedHull(b, v_.width + kPixelMargin, v_.height + kPixelMargin, poly);
     if (n == 0) return false;
     Search q;
-    q.poly = poly;
     q.n = n;
     q.reach = float(b.d_min * (1.0 - kRelative) - kAbsolute);
     q.beyond = b.d_max * (1.0 + kRelative) + kAbsolute;
@@ -394,7 +391,8 @@ class BlockDecider {
     // Breadth first through the pyramid, so a tile inside the projection is found at the coarsest
     // level before any cell is opened.
     int l = 0;
-    while (l + 1 < int(s_.levels.size()) && ((c1 >> l) - (c0 >> l) > 1 || (r1 >> l) - (r0 >> l) > 1))
+    while (l + 1 < int(s_.levels.size()) &&
+           ((c1 >> l) - (c0 >> l) > 1 || (r1 >> l) - (r0 >> l) > 1))
       ++l;
     current_.clear();
     for (int ty = r0 >> l; ty <= (r1 >> l); ++ty)
@@ -425,7 +423,6 @@ class BlockDecider {
     double nx, ny, c;  // signed distance nx x + ny y + c, positive inside
   };
   struct Search {
-    const Point2* poly;
     int n;
     Edge edge[40];
     bool proper;
@@ -566,10 +563,7 @@ bool markRaysProjective(const KeyCoder& coder, const Eigen::Vector3f& origin,
 
   const bool use_hits = !hit_ends.empty() && hit_ends.size() == n;
   if (use_hits) {
-    scratch.hits.lo[0] = grid.lo[0], scratch.hits.lo[1] = grid.lo[1];
-    scratch.hits.lo[2] = grid.lo[2];
-    scratch.hits.blocks = grid.blocks;
-    scratch.hits.words.assign(grid.words.size(), 0);
+    scratch.hits.reset(coder, origin, reach);  // the same box as the grid
   }
   // Cells: the projection of each traced ray's float direction. A near-face ray's end voxel is
   // entered at most a voxel diagonal before its length: its walk is exact up to twice that.
@@ -579,42 +573,39 @@ bool markRaysProjective(const KeyCoder& coder, const Eigen::Vector3f& origin,
     if (prepared.kind[i] == PreparedRays::kNearFace)
       scratch.tails.push_back({std::uint32_t(i), prepared.length[i]});
   scratch.cell_of.resize(n);
-  tbb::parallel_for(tbb::blocked_range<std::size_t>(0, n, 8192),
-                    [&](const tbb::blocked_range<std::size_t>& range) {
-                      for (std::size_t i = range.begin(); i < range.end(); ++i) {
-                        std::uint32_t& cell = scratch.cell_of[i];
-                        cell = kNoCell;
-                        if (use_hits && hit_ends[i]) {
-                          VoxelKey key;
-                          if (coder.key(ends[i].cast<double>(), key) && scratch.hits.contains(key))
-                            scratch.hits.mark(key);
-                        }
-                        const std::uint8_t kind = prepared.kind[i];
-                        if (kind != PreparedRays::kTraced && kind != PreparedRays::kNearFace)
-                          continue;
-                        if (kind == PreparedRays::kNearFace) {
-                          // The cells decide its walk up to tail_from, walkTail the rest.
-                          const float from = prepared.length[i] - float(tail_back);
-                          if (!(from > 0.0f)) continue;  // short: walked whole
-                          prepared.length[i] = from;
-                        }
-                        // Longer rays (no cut at the reach) could leave the grid: walked.
-                        if (prepared.length[i] > reach + res) continue;
-                        const auto& d = prepared.direction[i];
-                        double c[3];
-                        for (int k = 0; k < 3; ++k)
-                          c[k] = v.r[k][0] * d[0] + v.r[k][1] * d[1] + v.r[k][2] * d[2];
-                        // c_z >= kMinAxial |c|, without the square root.
-                        if (!(c[2] > 0.0 && c[2] * c[2] >= kMinAxial * kMinAxial *
-                                                               (c[0] * c[0] + c[1] * c[1] +
-                                                                c[2] * c[2])))
-                          continue;
-                        const double inv = 1.0 / c[2];
-                        const double u = v.fx * c[0] * inv + v.cx, w = v.fy * c[1] * inv + v.cy;
-                        if (!(u >= 0.0 && w >= 0.0 && u < v.width && w < v.height)) continue;
-                        cell = std::uint32_t(int(w) * v.width + int(u));
-                      }
-                    });
+  tbb::parallel_for(
+      tbb::blocked_range<std::size_t>(0, n, 8192),
+      [&](const tbb::blocked_range<std::size_t>& range) {
+        for (std::size_t i = range.begin(); i < range.end(); ++i) {
+          std::uint32_t& cell = scratch.cell_of[i];
+          cell = kNoCell;
+          // A ray ending in range has a finite end inside the grid, so its key
+          // is the one the map's endpoint pass stamps.
+          if (use_hits && hit_ends[i] && scratch.hits.contains(prepared.end_key[i]))
+            scratch.hits.mark(prepared.end_key[i]);
+          const std::uint8_t kind = prepared.kind[i];
+          if (kind != PreparedRays::kTraced && kind != PreparedRays::kNearFace) continue;
+          if (kind == PreparedRays::kNearFace) {
+            // The cells decide its walk up to tail_from, walkTail the rest.
+            const float from = prepared.length[i] - float(tail_back);
+            if (!(from > 0.0f)) continue;  // short: walked whole
+            prepared.length[i] = from;
+          }
+          // Longer rays (no cut at the reach) could leave the grid: walked.
+          if (prepared.length[i] > reach + res) continue;
+          const auto& d = prepared.direction[i];
+          double c[3];
+          for (int k = 0; k < 3; ++k) c[k] = v.r[k][0] * d[0] + v.r[k][1] * d[1] + v.r[k][2] * d[2];
+          // c_z >= kMinAxial |c|, without the square root.
+          if (!(c[2] > 0.0 &&
+                c[2] * c[2] >= kMinAxial * kMinAxial * (c[0] * c[0] + c[1] * c[1] + c[2] * c[2])))
+            continue;
+          const double inv = 1.0 / c[2];
+          const double u = v.fx * c[0] * inv + v.cx, w = v.fy * c[1] * inv + v.cy;
+          if (!(u >= 0.0 && w >= 0.0 && u < v.width && w < v.height)) continue;
+          cell = std::uint32_t(int(w) * v.width + int(u));
+        }
+      });
   const std::size_t cells = std::size_t(v.width) * v.height;
   scratch.cell_start.assign(cells + 1, 0);
   scratch.fragile.clear();
@@ -645,7 +636,7 @@ bool markRaysProjective(const KeyCoder& coder, const Eigen::Vector3f& origin,
   stats.prepare_seconds += secondsSince(t_start);
   const auto t_walk = std::chrono::steady_clock::now();
 
-  std::atomic<std::size_t> boxes{0}, voxel_tests{0}, ray_tests{0}, exact{0};
+  std::mutex counters;
   if (traced > 0) {
     const std::size_t blocks = grid.words.size() / MarkGrid::kWordsPerBlock;
     tbb::parallel_for(tbb::blocked_range<std::size_t>(0, blocks, 4),
@@ -653,10 +644,12 @@ bool markRaysProjective(const KeyCoder& coder, const Eigen::Vector3f& origin,
                         BlockDecider decider(v, scratch, origin, use_hits ? &scratch.hits : nullptr,
                                              grid);
                         for (std::size_t b = range.begin(); b < range.end(); ++b) decider.block(b);
-                        boxes += decider.counters.boxes;
-                        voxel_tests += decider.counters.voxel_tests;
-                        ray_tests += decider.counters.ray_tests;
-                        exact += decider.counters.exact;
+                        const ProjectiveStats& c = decider.counters;
+                        const std::lock_guard<std::mutex> lock(counters);
+                        stats.boxes += c.boxes;
+                        stats.voxel_tests += c.voxel_tests;
+                        stats.ray_tests += c.ray_tests;
+                        stats.exact += c.exact;
                       });
     grid.mark(prepared.origin_key);
   }
@@ -669,21 +662,16 @@ bool markRaysProjective(const KeyCoder& coder, const Eigen::Vector3f& origin,
         for (std::size_t j = range.begin(); j < range.end(); ++j) {
           const ProjectiveScratch::Tail& tail = scratch.tails[j];
           if (scratch.cell_of[tail.ray] == kNoCell) continue;  // walked whole
-          const float from = prepared.length[tail.ray];
-          prepared.length[tail.ray] = tail.length;
-          const RayTimes r = rayTimes(prepared, origin, res, tail.ray);
+          // The cells saw the ray cut at `from`; the tail walk takes its true length.
+          const double from = double(prepared.length[tail.ray]);
+          RayTimes r = rayTimes(prepared, origin, res, tail.ray);
+          r.length = double(tail.length);
           const std::uint8_t octant = prepared.octant[tail.ray];
           const int step[3] = {octant & 1 ? 1 : -1, octant & 2 ? 1 : -1, octant & 4 ? 1 : -1};
-          VoxelKey end_key;
-          if (!coder.key(ends[tail.ray].cast<double>(), end_key) ||
-              !walkTail(r, step, prepared.origin_key, end_key, double(from), grid))
+          if (!walkTail(r, step, prepared.origin_key, prepared.end_key[tail.ray], from, grid))
             outside.store(true, std::memory_order_relaxed);
         }
       });
-  stats.boxes += boxes.load();
-  stats.voxel_tests += voxel_tests.load();
-  stats.ray_tests += ray_tests.load();
-  stats.exact += exact.load();
   stats.walk_seconds += secondsSince(t_walk);
   return !outside.load();
 }

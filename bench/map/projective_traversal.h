@@ -40,31 +40,26 @@ struct ScanProjection {
   int width = 512, height = 288;
 };
 
-struct ProjectiveStats {
-  std::size_t rays = 0;     // rays that leave the origin's voxel
-  std::size_t fragile = 0;  // of them, walked one by one with OctoMap's traversal
-  std::size_t boxes = 0;    // boxes (8^3 down to single voxels) tested against the pyramid
+struct ProjectiveStats : TraversalStats {
+  std::size_t boxes = 0;        // boxes (8^3 down to single voxels) tested against the pyramid
   std::size_t voxel_tests = 0;  // single voxels that took the exact rule
   std::size_t ray_tests = 0;    // ray-voxel decisions of the exact rule
-  std::size_t exact = 0;        // of them, ties settled with the k-fold sum
-  double prepare_seconds = 0.0;  // per-ray set-up, the sort into cells, the pyramid
-  double walk_seconds = 0.0;     // deciding the boxes and walking the fragile rays
 };
 
 // Per-map scratch kept between scans.
 struct ProjectiveScratch {
   PreparedRays prepared;
-  std::vector<std::uint32_t> cell_of;      // per input ray; kNoCell when not in the image
-  std::vector<std::uint32_t> cell_start;   // CSR: rays of cell c = sorted[cell_start[c] ..]
-  std::vector<std::uint32_t> fill;         // write cursors of the sort
-  std::vector<std::uint32_t> sorted;       // traced rays (input index) in cell order
+  std::vector<std::uint32_t> cell_of;     // per input ray; kNoCell when not in the image
+  std::vector<std::uint32_t> cell_start;  // CSR: rays of cell c = sorted[cell_start[c] ..]
+  std::vector<std::uint32_t> fill;        // write cursors of the sort
+  std::vector<std::uint32_t> sorted;      // traced rays (input index) in cell order
   std::vector<std::uint32_t> fragile;
   struct Tail {
     std::uint32_t ray;
     float length;  // its true length (the cells see a shorter one)
   };
   std::vector<Tail> tails;  // near-face rays: cells up to a point, then walkTail
-  MarkGrid hits;  // end voxels of rays that end in range (with hit_ends)
+  MarkGrid hits;            // end voxels of rays that end in range (with hit_ends)
   // Pyramid of per-cell length bounds, level 0 = cells; an empty cell has min 0 and max 0.
   struct Level {
     int width = 0, height = 0;
@@ -78,9 +73,9 @@ struct ProjectiveScratch {
 // union of the voxels OctoMap's traversal crosses on each ray origin -> ends[i] (end voxels
 // excluded). `projection` may be null. `hit_ends` (empty, or one per ray): non-zero when the ray's
 // end voxel gets the occupied update; such voxels are then left unmarked where deciding them
-// would cost (the map skips their free update anyway). Returns false when the grid would leave the key space, a
-// ray leaves it, or the origin lies within a micrometre of a voxel face; the caller then takes
-// another path.
+// would cost (the map skips their free update anyway). Returns false when the grid would leave the
+// key space, a ray leaves it, or the origin lies within a micrometre of a voxel face; the caller
+// then takes another path.
 bool markRaysProjective(const KeyCoder& coder, const Eigen::Vector3f& origin,
                         std::span<const Eigen::Vector3f> ends,
                         std::span<const std::uint8_t> hit_ends, const ScanProjection* projection,

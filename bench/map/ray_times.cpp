@@ -21,6 +21,7 @@ bool prepareRays(const KeyCoder& coder, const Eigen::Vector3f& origin,
   rays.times.resize(times ? n : 0);
   rays.direction.resize(n);
   rays.length.resize(n);
+  rays.end_key.resize(n);
   rays.kind.resize(n);
   rays.octant.resize(n);
   const double inverse = 1.0 / coder.resolution();
@@ -100,6 +101,7 @@ bool prepareRays(const KeyCoder& coder, const Eigen::Vector3f& origin,
               const double whole = std::floor(f);
               const int key = int(whole) + KeyCoder::kMaxValue;
               if (key < 0 || key >= 2 * KeyCoder::kMaxValue) fragile = true;
+              rays.end_key[i].k[k] = std::uint16_t(key);
               same = same && key == int(origin_key.k[k]);
               const double fraction = f - whole;
               if (dir[k][j] == 0.0f) fragile = true;

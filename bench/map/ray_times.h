@@ -44,6 +44,15 @@ struct RayTimes {
   double length;
 };
 
+// What a traversal that decides voxels without walking every ray did, accumulated over scans.
+struct TraversalStats {
+  std::size_t rays = 0;          // rays that leave the origin's voxel
+  std::size_t fragile = 0;       // of them, walked whole with OctoMap's traversal
+  std::size_t exact = 0;         // ties settled with the exact k-fold sum
+  double prepare_seconds = 0.0;  // per-ray set-up and sorting
+  double walk_seconds = 0.0;     // deciding voxels and walking the fragile rays
+};
+
 // The walk's start values of every ray of a scan (rayStart's arithmetic, bit for bit).
 struct PreparedRays {
   enum Kind : std::uint8_t {
@@ -54,10 +63,11 @@ struct PreparedRays {
                 // length and octant are set, times are not)
   };
   VoxelKey origin_key;
-  double border_lo[3], border_hi[3];           // the origin voxel's walk borders
-  std::vector<RayTimes> times;                 // valid for kTraced rays (if asked for)
+  double border_lo[3], border_hi[3];            // the origin voxel's walk borders
+  std::vector<RayTimes> times;                  // valid for kTraced rays (if asked for)
   std::vector<std::array<float, 3>> direction;  // OctoMap's float direction (kTraced rays)
   std::vector<float> length;                    // OctoMap's float length (kTraced rays)
+  std::vector<VoxelKey> end_key;                // KeyCoder::key of the end (finite ends in range)
   std::vector<std::uint8_t> kind;
   std::vector<std::uint8_t> octant;  // bit a set: the ray steps +1 on axis a
 };

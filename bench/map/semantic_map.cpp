@@ -109,16 +109,14 @@ struct SemanticMap::Storage {
 
   // The blocks in key order (z, y, x), for sums and files that must not depend on the order the
   // blocks were created in (the fusion paths create them in different orders).
-  mutable std::vector<const VoxelBlock*> ordered;
-  const std::vector<const VoxelBlock*>& orderedBlocks() const {
-    if (ordered.size() != blocks.blocks().size()) {
-      ordered.clear();
-      for (const auto& b : blocks.blocks()) ordered.push_back(b.get());
-      std::sort(ordered.begin(), ordered.end(), [](const VoxelBlock* a, const VoxelBlock* b) {
-        return std::tie(a->origin[2], a->origin[1], a->origin[0]) <
-               std::tie(b->origin[2], b->origin[1], b->origin[0]);
-      });
-    }
+  std::vector<const VoxelBlock*> orderedBlocks() const {
+    std::vector<const VoxelBlock*> ordered;
+    ordered.reserve(blocks.blocks().size());
+    for (const auto& b : blocks.blocks()) ordered.push_back(b.get());
+    std::sort(ordered.begin(), ordered.end(), [](const VoxelBlock* a, const VoxelBlock* b) {
+      return std::tie(a->origin[2], a->origin[1], a->origin[0]) <
+             std::tie(b->origin[2], b->origin[1], b->origin[0]);
+    });
     return ordered;
   }
 
@@ -303,19 +301,22 @@ void SemanticMap::insertScan(const ScanInput& scan, const InverseModel& model) {
   auto mark_pass = [&] {
     const Clock::time_point t0 = Clock::now();
     using Traversal = MapConfig::Traversal;
+    auto add = [&](const TraversalStats& before, const TraversalStats& after) {
+      st.profile.rays += after.prepare_seconds - before.prepare_seconds;
+      st.profile.traverse += after.walk_seconds - before.walk_seconds;
+      st.profile.rays_traced += after.rays - before.rays;
+      st.profile.rays_fragile += after.fragile - before.fragile;
+      st.profile.exact_ties += after.exact - before.exact;
+    };
     if (config_.traversal == Traversal::kProjective) {
       const ProjectiveStats before = st.projective.stats;
       marked = markRaysProjective(coder_, origin, st.ends, st.in_range, scan.projection, max_range,
                                   st.grid, st.projective);
       const ProjectiveStats& after = st.projective.stats;
-      st.profile.rays += after.prepare_seconds - before.prepare_seconds;
-      st.profile.traverse += after.walk_seconds - before.walk_seconds;
-      st.profile.rays_traced += after.rays - before.rays;
-      st.profile.rays_fragile += after.fragile - before.fragile;
+      add(before, after);
       st.profile.boxes += after.boxes - before.boxes;
       st.profile.voxel_tests += after.voxel_tests - before.voxel_tests;
       st.profile.ray_tests += after.ray_tests - before.ray_tests;
-      st.profile.exact_ties += after.exact - before.exact;
       if (marked) return;
       ++st.profile.fallbacks;
     }
@@ -323,13 +324,9 @@ void SemanticMap::insertScan(const ScanInput& scan, const InverseModel& model) {
       const BundleStats before = st.bundles.stats;
       marked = markRayBundles(coder_, origin, st.ends, max_range, st.grid, st.bundles);
       const BundleStats& after = st.bundles.stats;
-      st.profile.rays += after.prepare_seconds - before.prepare_seconds;
-      st.profile.traverse += after.walk_seconds - before.walk_seconds;
-      st.profile.rays_traced += after.rays - before.rays;
-      st.profile.rays_fragile += after.fragile - before.fragile;
+      add(before, after);
       st.profile.bundles += after.bundles - before.bundles;
       st.profile.bundle_tests += after.tests - before.tests;
-      st.profile.exact_ties += after.exact - before.exact;
     } else {
       marked = markRays(coder_, origin, st.ends, max_range, st.grid);
       st.profile.traverse += seconds(t0, Clock::now());
