@@ -5,20 +5,14 @@
 #include <cmath>
 
 #include "loop/service_kit.h"
+#include "built_plugins.h"
 #include "plugin/guarded_plugins.h"
 #include "render/rig.h"
 
 namespace nbv {
 namespace {
 
-const PluginRegistry& registry() {
-  static PluginRegistry* r = [] {
-    auto* reg = new PluginRegistry();
-    reg->scan({NBV_PLUGIN_DIR});
-    return reg;
-  }();
-  return *r;
-}
+const PluginRegistry& registry() { return test::builtPlugins(); }
 
 Bounds testWorkspace() { return Bounds{Vec3(-4, -4, 0.5), Vec3(4, 4, 4)}; }
 

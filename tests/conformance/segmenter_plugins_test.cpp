@@ -10,6 +10,7 @@
 #include <fstream>
 
 #include "loop/service_kit.h"
+#include "built_plugins.h"
 #include "plugin/guarded_plugins.h"
 #include "plugins/segmenters/onnx/onnx_segmenter.h"
 #include "render/rig.h"
@@ -17,14 +18,7 @@
 namespace nbv {
 namespace {
 
-const PluginRegistry& registry() {
-  static PluginRegistry* r = [] {
-    auto* reg = new PluginRegistry();
-    reg->scan({NBV_PLUGIN_DIR});
-    return reg;
-  }();
-  return *r;
-}
+const PluginRegistry& registry() { return test::builtPlugins(); }
 
 std::string modelDir() {
   if (const char* env = std::getenv("NBV_TEST_ONNX_MODELS")) return env;

@@ -9,6 +9,8 @@
 
 #include "plugins/planners/frontier/frontier_explorer.h"
 
+#include "plan_result_stat.h"
+
 namespace nbv::frontier {
 namespace {
 
@@ -89,12 +91,6 @@ class FrontierTest : public ::testing::Test {
     s.map_resolution = kRes;
     return s;
   }
-  static double stat(const PlanResult& r, const std::string& name) {
-    for (const auto& [k, v] : r.stats)
-      if (k == name) return v;
-    ADD_FAILURE() << "no stat " << name;
-    return -1.0;
-  }
   // Every point of the edge a-b is free for the sphere and inside the workspace.
   void expectSafe(const Vec3& a, const Vec3& b) const {
     CollisionOptions o;
@@ -152,9 +148,9 @@ TEST_F(FrontierTest, FliesTowardTheFrontierFacingItThenGivesAnUnresolvableOneUp)
   PlanResult r = explorer.plan(PlanRequest{pose, 0, 0.0});
   ASSERT_EQ(r.status, PlanStatus::kOk) << r.reason;
   EXPECT_FALSE(explorer.bubbleUsed());
-  EXPECT_EQ(stat(r, "frontier_voxels"), 100.0);
-  EXPECT_EQ(stat(r, "clusters"), 1.0);
-  EXPECT_EQ(stat(r, "reachable_clusters"), 1.0);
+  EXPECT_EQ(test::planStat(r, "frontier_voxels"), 100.0);
+  EXPECT_EQ(test::planStat(r, "clusters"), 1.0);
+  EXPECT_EQ(test::planStat(r, "reachable_clusters"), 1.0);
   ASSERT_EQ(r.path.size(), 1u);
   EXPECT_GT(r.path[0].position.x(), pose.position.x() + 1.0);
   EXPECT_LE((r.path[0].position - pose.position).norm(), settings_.extension_range + 1e-9);
@@ -175,7 +171,7 @@ TEST_F(FrontierTest, FliesTowardTheFrontierFacingItThenGivesAnUnresolvableOneUp)
   // cell's nearest frontier voxel, so they count as not viewable.
   EXPECT_GE(explorer.dismissedVoxels(), 90u);
   EXPECT_LE(explorer.dismissedVoxels(), 100u);
-  EXPECT_EQ(stat(r, "dismissed_voxels"), double(explorer.dismissedVoxels()));
+  EXPECT_EQ(test::planStat(r, "dismissed_voxels"), double(explorer.dismissedVoxels()));
   // It stopped within approach_distance of the frontier layer (x = 5.8), facing its side.
   EXPECT_GT(pose.position.x(), 5.8 - settings_.approach_distance - 1e-9);
   EXPECT_GT(std::cos(pose.yaw), 0.5) << pose.yaw;
@@ -188,7 +184,7 @@ TEST_F(FrontierTest, ChoosesTheNearestCluster) {
   const Pose pose{Vec3(4.6, 2.2, 2.2), 0.0};
   const PlanResult r = explorer.plan(PlanRequest{pose, 0, 0.0});
   ASSERT_EQ(r.status, PlanStatus::kOk) << r.reason;
-  EXPECT_EQ(stat(r, "clusters"), 2.0);
+  EXPECT_EQ(test::planStat(r, "clusters"), 2.0);
   ASSERT_EQ(r.path.size(), 1u);
   EXPECT_LT(r.path[0].position.x(), pose.position.x());
   EXPECT_NEAR(std::abs(r.path[0].yaw), std::numbers::pi, 0.2);
@@ -207,8 +203,8 @@ TEST_F(FrontierTest, SmallClustersAreIgnored) {
   Explorer explorer(settings_, services());
   const PlanResult r = explorer.plan(PlanRequest{Pose{Vec3(2.2, 2.2, 2.2), 0.0}, 0, 0.0});
   EXPECT_EQ(r.status, PlanStatus::kNothingToGain) << r.reason;
-  EXPECT_EQ(stat(r, "frontier_voxels"), 3.0);  // the 3 free face-neighbours of the unknown corner
-  EXPECT_EQ(stat(r, "clusters"), 0.0);
+  EXPECT_EQ(test::planStat(r, "frontier_voxels"), 3.0);  // the 3 free face-neighbours of the unknown corner
+  EXPECT_EQ(test::planStat(r, "clusters"), 0.0);
 }
 
 TEST_F(FrontierTest, NoFreeCellAtTheUavIsNoPath) {

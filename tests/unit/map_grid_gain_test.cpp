@@ -11,6 +11,7 @@
 #include <vector>
 
 #include "map/grid_view_gain.h"
+#include "gain_map_fixture.h"
 #include "map_test_scenes.h"
 #include "map/map_collision.h"
 #include "map/reference_view_gain.h"
@@ -46,17 +47,8 @@ Bounds workspace() { return Bounds{Vec3(-6, -6, -2), Vec3(6, 6, 2)}; }
 
 const GridVisibility kExact{0.0f, 1.0f, 1};
 
-class GridGainTest : public ::testing::Test {
+class GridGainTest : public test::GainMapFixture {
  protected:
-  GridGainTest() : map_(config()) {
-    bircher_.configure(Params("gain"), Services{});
-    entropy_.configure(Params("gain"), Services{});
-  }
-  static MapConfig config() {
-    MapConfig c;
-    c.resolution = 0.4;
-    return c;
-  }
   // A wall at x = 2.2, a pillar at (-1.5, 1.5) and a slanted plate, scanned from two points so
   // the map has free, occupied and unknown space with shadows in several directions.
   void buildScene() {
@@ -67,13 +59,6 @@ class GridGainTest : public ::testing::Test {
     insert(Vec3(0.05, 0.02, 0.03), endpoints);
     insert(Vec3(-0.7, -0.9, 0.4), endpoints);
   }
-  void insert(const Vec3& origin, const std::vector<Eigen::Vector3f>& endpoints) {
-    test::insertPoints(map_, origin, endpoints);
-  }
-
-  SemanticMap map_;
-  BircherGain bircher_;
-  EntropyGain entropy_;
 };
 
 const std::vector<Vec3>& positions() {

@@ -9,6 +9,7 @@
 #include <vector>
 
 #include "map/grid_view_gain.h"
+#include "gain_map_fixture.h"
 #include "map_test_scenes.h"
 #include "map/panorama_view_gain.h"
 #include "map/reference_view_gain.h"
@@ -27,29 +28,13 @@ Rig rig3(double offset) { return test::rig3(offset, kRange); }
 
 Bounds workspace() { return Bounds{Vec3(-6, -6, -2), Vec3(6, 6, 2)}; }
 
-class PanoramaGainTest : public ::testing::Test {
+class PanoramaGainTest : public test::GainMapFixture {
  protected:
-  PanoramaGainTest() : map_(config()) {
-    bircher_.configure(Params("gain"), Services{});
-    entropy_.configure(Params("gain"), Services{});
-  }
-  static MapConfig config() {
-    MapConfig c;
-    c.resolution = 0.4;
-    return c;
-  }
   // Occupied wall at x = 2.2 and a pillar at (-1.5, 1.5), scanned from the origin so the space in
   // front of them is known free and the space behind them unknown.
   void buildScene() {
     insert(Vec3(0.05, 0.02, 0.03), test::wallAndPillar());
   }
-  void insert(const Vec3& origin, const std::vector<Eigen::Vector3f>& endpoints) {
-    test::insertPoints(map_, origin, endpoints);
-  }
-
-  SemanticMap map_;
-  BircherGain bircher_;
-  EntropyGain entropy_;
 };
 
 TEST_F(PanoramaGainTest, EmptyMapSeesTheSameVoxelsAsTheReference) {

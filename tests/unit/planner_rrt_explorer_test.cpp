@@ -7,6 +7,8 @@
 
 #include "plugins/planners/rrt_nbv/rrt_explorer.h"
 
+#include "plan_result_stat.h"
+
 namespace nbv::rrt {
 namespace {
 
@@ -56,12 +58,6 @@ class RrtExplorerTest : public ::testing::Test {
     s.seed = seed;
     return s;
   }
-  static double stat(const PlanResult& r, const std::string& name) {
-    for (const auto& [k, v] : r.stats)
-      if (k == name) return v;
-    ADD_FAILURE() << "no stat " << name;
-    return -1.0;
-  }
 
   FakeCollision collision_;
   FakeGain gain_;
@@ -85,7 +81,7 @@ TEST_F(RrtExplorerTest, PathStaysInsideTheWorkspaceOverManySeeds) {
                 settings_.extension_range + 1e-9);
       EXPECT_GE(next.yaw, -M_PI);
       EXPECT_LT(next.yaw, M_PI);
-      EXPECT_GE(stat(r, "tree_size"), settings_.initial_iterations);
+      EXPECT_GE(test::planStat(r, "tree_size"), settings_.initial_iterations);
       request.current = next;
     }
   }
@@ -118,11 +114,11 @@ TEST_F(RrtExplorerTest, RemainingBranchIsReinsertedIntoTheNextTree) {
   ASSERT_EQ(first.status, PlanStatus::kOk);
   const std::vector<Pose> memory = explorer.memory();
   ASSERT_GE(memory.size(), 1u) << "pick a seed whose best branch has two or more edges";
-  EXPECT_EQ(stat(first, "reinserted"), 0.0);
+  EXPECT_EQ(test::planStat(first, "reinserted"), 0.0);
 
   const PlanResult second = explorer.plan({first.path.front(), 1, 1.0});
   ASSERT_EQ(second.status, PlanStatus::kOk);
-  EXPECT_EQ(stat(second, "reinserted"), double(memory.size()));
+  EXPECT_EQ(test::planStat(second, "reinserted"), double(memory.size()));
   for (std::size_t i = 0; i < memory.size(); ++i) {
     EXPECT_EQ(explorer.tree().node(int(i) + 1).pose.position, memory[i].position);
     EXPECT_EQ(explorer.tree().node(int(i) + 1).pose.yaw, memory[i].yaw);
@@ -139,7 +135,7 @@ TEST_F(RrtExplorerTest, BlockedMemorizedNodesAreDropped) {
   // The map now says nothing is free: the memory cannot come back, and nothing else can grow.
   collision_.free = [](const Vec3&) { return false; };
   const PlanResult second = explorer.plan({first.path.front(), 1, 1.0});
-  EXPECT_EQ(stat(second, "reinserted"), 0.0);
+  EXPECT_EQ(test::planStat(second, "reinserted"), 0.0);
   EXPECT_EQ(second.status, PlanStatus::kNoPath);
 }
 
@@ -149,7 +145,7 @@ TEST_F(RrtExplorerTest, NothingToGainAfterTheCutoff) {
   const PlanResult r = explorer.plan(request_);
   EXPECT_EQ(r.status, PlanStatus::kNothingToGain);
   EXPECT_TRUE(r.path.empty());
-  EXPECT_EQ(stat(r, "tree_size"), settings_.cutoff_iterations);
+  EXPECT_EQ(test::planStat(r, "tree_size"), settings_.cutoff_iterations);
   EXPECT_NE(r.reason.find("nothing left to gain"), std::string::npos) << r.reason;
 }
 
@@ -168,8 +164,8 @@ TEST_F(RrtExplorerTest, NoPathWhenNothingIsFree) {
   const PlanResult r = explorer.plan(request_);
   EXPECT_EQ(r.status, PlanStatus::kNoPath);
   EXPECT_TRUE(r.path.empty());
-  EXPECT_EQ(stat(r, "tree_size"), 0.0);
-  EXPECT_EQ(stat(r, "attempts"), 300.0);
+  EXPECT_EQ(test::planStat(r, "tree_size"), 0.0);
+  EXPECT_EQ(test::planStat(r, "attempts"), 300.0);
   EXPECT_FALSE(r.reason.empty());
 }
 
