@@ -13,6 +13,10 @@
 
 #include "map/voxel_blocks.h"
 
+#if defined(__SSE2__)
+#include <emmintrin.h>
+#endif
+
 namespace nbv {
 
 namespace {
@@ -48,13 +52,22 @@ struct View {
   double origin[3];
   int origin_key[3];
   double min_focal;
+  // Unit normals (world frame) of the four planes through the origin that bound the image: a
+  // direction with c_z > 0 projects inside [0, width] x [0, height] iff it lies on the non-negative
+  // side of all four. A box wholly on the negative side of one holds no point of a ray with a cell.
+  double side[4][3];
+  float farthest = 0.0f;  // the longest ray with a cell
 };
 
 ScanProjection virtualProjection(const PreparedRays& rays) {
   Eigen::Vector3d axis = Eigen::Vector3d::Zero();
   std::size_t count = 0;
+  // The rays the cells decide: traced and near-face ones.
+  auto celled = [&](std::size_t i) {
+    return rays.kind[i] == PreparedRays::kTraced || rays.kind[i] == PreparedRays::kNearFace;
+  };
   for (std::size_t i = 0; i < rays.kind.size(); ++i)
-    if (rays.kind[i] == PreparedRays::kTraced) {
+    if (celled(i)) {
       const auto& d = rays.direction[i];
       axis += Eigen::Vector3d(d[0], d[1], d[2]);
       ++count;
@@ -67,7 +80,7 @@ ScanProjection virtualProjection(const PreparedRays& rays) {
   const Eigen::Vector3d e1 = axis.cross(helper).normalized(), e2 = axis.cross(e1);
   double u_lo = 1e300, u_hi = -1e300, v_lo = 1e300, v_hi = -1e300;
   for (std::size_t i = 0; i < rays.kind.size(); ++i) {
-    if (rays.kind[i] != PreparedRays::kTraced) continue;
+    if (!celled(i)) continue;
     const auto& df = rays.direction[i];
     const Eigen::Vector3d d(df[0], df[1], df[2]);
     const double z = d.dot(axis);
@@ -139,7 +152,7 @@ void buildPyramid(ProjectiveScratch& s, int width, int height) {
 void lengthBounds(const ProjectiveScratch& s, int x0, int y0, int x1, int y1, float& lo,
                   float& hi) {
   std::size_t l = 0;
-  while (l + 1 < s.levels.size() && ((x1 >> l) - (x0 >> l) > 7 || (y1 >> l) - (y0 >> l) > 7)) ++l;
+  while (l + 1 < s.levels.size() && ((x1 >> l) - (x0 >> l) > 3 || (y1 >> l) - (y0 >> l) > 3)) ++l;
   const ProjectiveScratch::Level& level = s.levels[l];
   lo = std::numeric_limits<float>::infinity();
   hi = 0.0f;
@@ -157,24 +170,39 @@ struct BoxView {
   Point2 points[14];
   int count = 0;
   double z_min = 0.0;
-  double d_min = 0.0, d_max = 0.0, centre_distance = 0.0;
+  double d_min = 0.0, d_max = 0.0;
+  // For a single voxel: the distance to the nearest face a ray from the origin can leave it
+  // through. A walk visits a voxel only by leaving it within its length (ray_times.h), so rays
+  // shorter than this cannot visit it; for a voxel just behind a surface this rejects the rays
+  // that end on the surface, which d_min (its nearest point) does not.
+  double exit_min = 0.0;
 };
 
 void viewBox(const View& v, const int key[3], int size, BoxView& out) {
   double lo[3], hi[3], c0[3], step[3][3];
-  double d_min2 = 0.0, d_max2 = 0.0, centre2 = 0.0;
+  double d_min2 = 0.0, d_max2 = 0.0, gap2[3];
   for (int a = 0; a < 3; ++a) {
     lo[a] = double(key[a] - KeyCoder::kMaxValue) * v.resolution - v.origin[a];
     hi[a] = lo[a] + size * v.resolution;
     const double nearest = lo[a] > 0.0 ? lo[a] : (hi[a] < 0.0 ? hi[a] : 0.0);
-    d_min2 += nearest * nearest;
+    gap2[a] = nearest * nearest;
+    d_min2 += gap2[a];
     d_max2 += std::max(lo[a] * lo[a], hi[a] * hi[a]);
-    const double mid = 0.5 * (lo[a] + hi[a]);
-    centre2 += mid * mid;
   }
   out.d_min = std::sqrt(d_min2);
   out.d_max = std::sqrt(d_max2);
-  out.centre_distance = std::sqrt(centre2);
+  if (size == 1) {
+    // Leaving through the face at hi[a] needs a positive step on axis a, so the origin below it;
+    // through lo[a] the origin above it. Distance to a face: its plane, plus the gaps to the
+    // face's extent on the other two axes.
+    double exit2 = std::numeric_limits<double>::infinity();
+    for (int a = 0; a < 3; ++a) {
+      const double others = d_min2 - gap2[a];
+      if (hi[a] > 0.0) exit2 = std::min(exit2, hi[a] * hi[a] + others);
+      if (lo[a] < 0.0) exit2 = std::min(exit2, lo[a] * lo[a] + others);
+    }
+    out.exit_min = std::sqrt(exit2);
+  }
   for (int i = 0; i < 3; ++i) {
     c0[i] = v.r[i][0] * lo[0] + v.r[i][1] * lo[1] + v.r[i][2] * lo[2];
     for (int a = 0; a < 3; ++a) step[a][i] = v.r[i][a] * size * v.resolution;
@@ -316,6 +344,7 @@ class BlockDecider {
       if (k == prepared_origin()) return;     // the caller marks the origin's voxel
       if (hits_ && hits_->marked(k)) return;  // gets the occupied update: no free mark needed
     }
+    if (outsideImage(key, size)) return;
     BoxView b;
     viewBox(v_, key, size, b);
     if (b.count == 0) return;
@@ -324,7 +353,8 @@ class BlockDecider {
     if (!cellRect(v_, b, r, inside)) return;
     float lo, hi;
     lengthBounds(s_, r[0], r[1], r[2], r[3], lo, hi);
-    if (double(hi) < b.d_min * (1.0 - kRelative) - kAbsolute) return;  // no ray gets this far
+    const double reach = size == 1 ? b.exit_min : b.d_min;
+    if (double(hi) < reach * (1.0 - kRelative) - kAbsolute) return;  // no ray gets this far
     if (inside && double(lo) > b.d_max * (1.0 + kRelative) + kAbsolute &&
         v_.min_focal * 0.5 * v_.resolution >= kCover * b.d_max) {
       markBox(key, size);
@@ -343,6 +373,26 @@ class BlockDecider {
   }
 
   const VoxelKey& prepared_origin() const { return s_.prepared.origin_key; }
+
+  // Cheap culls before projecting the box: wholly beyond the longest ray, or wholly outside one of
+  // the image's side planes (margins of a micrometre: the box corners are exact to ~1e-14 m).
+  bool outsideImage(const int key[3], int size) const {
+    const double half = 0.5 * size * v_.resolution;
+    double c[3], gap2 = 0.0;
+    for (int a = 0; a < 3; ++a) {
+      c[a] = (double(key[a] - KeyCoder::kMaxValue) + 0.5 * size) * v_.resolution - v_.origin[a];
+      const double g = std::fabs(c[a]) - half;
+      if (g > 0.0) gap2 += g * g;
+    }
+    const double reach = double(v_.farthest) * (1.0 + kRelative) + kAbsolute;
+    if (gap2 > reach * reach) return true;
+    for (const auto& n : v_.side) {
+      const double top = n[0] * c[0] + n[1] * c[1] + n[2] * c[2] +
+                         half * (std::fabs(n[0]) + std::fabs(n[1]) + std::fabs(n[2]));
+      if (top < -kAbsolute) return true;
+    }
+    return false;
+  }
 
   void markBox(const int key[3], int size) {
     const int ox = key[0] - base_[0], oy = key[1] - base_[1], oz = key[2] - base_[2];
@@ -363,7 +413,7 @@ class BlockDecider {
     if (n == 0) return false;
     Search q;
     q.n = n;
-    q.reach = float(b.d_min * (1.0 - kRelative) - kAbsolute);
+    q.reach = float(b.exit_min * (1.0 - kRelative) - kAbsolute);
     q.beyond = b.d_max * (1.0 + kRelative) + kAbsolute;
     for (int a = 0; a < 3; ++a) q.delta[a] = key[a] - v_.origin_key[a];
     q.x_lo = q.y_lo = 1e300, q.x_hi = q.y_hi = -1e300;
@@ -524,6 +574,185 @@ bool walkTail(const RayTimes& r, const int step[3], const VoxelKey& origin_key,
   return true;
 }
 
+View makeView(const ScanProjection& p, double resolution, const Eigen::Vector3f& origin) {
+  View v;
+  for (int i = 0; i < 3; ++i)
+    for (int j = 0; j < 3; ++j) v.r[i][j] = p.camera_R_world(i, j);
+  v.fx = p.fx, v.fy = p.fy, v.cx = p.cx, v.cy = p.cy;
+  v.width = p.width, v.height = p.height;
+  v.resolution = resolution;
+  v.min_focal = std::min(std::fabs(p.fx), std::fabs(p.fy));
+  for (int a = 0; a < 3; ++a) v.origin[a] = double(origin[a]);
+  // u >= 0 <=> fx c_x + cx c_z >= 0, u <= width <=> -fx c_x + (width - cx) c_z >= 0 (for c_z > 0,
+  // whatever the signs of the focal lengths); likewise v. c = R d, so the world normal is R^T n.
+  const double forms[4][3] = {{p.fx, 0.0, p.cx},
+                              {-p.fx, 0.0, double(p.width) - p.cx},
+                              {0.0, p.fy, p.cy},
+                              {0.0, -p.fy, double(p.height) - p.cy}};
+  for (int f = 0; f < 4; ++f) {
+    double n[3], norm2 = 0.0;
+    for (int a = 0; a < 3; ++a) {
+      n[a] = forms[f][0] * v.r[0][a] + forms[f][1] * v.r[1][a] + forms[f][2] * v.r[2][a];
+      norm2 += n[a] * n[a];
+    }
+    const double scale = norm2 > 0.0 ? 1.0 / std::sqrt(norm2) : 0.0;
+    for (int a = 0; a < 3; ++a) v.side[f][a] = n[a] * scale;
+  }
+  return v;
+}
+
+// Per ray: its cell (the projection of its float direction; kNoCell for rays walked instead),
+// the hit mark of its end voxel, and for a near-face ray the shortened length the cells see.
+class CellPass : public RayChunkVisitor {
+ public:
+  CellPass(const View& v, PreparedRays& prepared, ProjectiveScratch& s,
+           std::span<const std::uint8_t> hit_ends, double reach, double tail_back)
+      : v_(v),
+        prepared_(prepared),
+        s_(s),
+        hit_ends_(hit_ends),
+        reach_(reach),
+        tail_back_(tail_back) {}
+
+  void chunk(std::size_t first, std::size_t count, const float (&dir)[3][kRayChunk]) override {
+    double u[kRayChunk], w[kRayChunk];
+    std::uint8_t in_image[kRayChunk];
+    project(count, dir, u, w, in_image);
+    const double limit = reach_ + v_.resolution;
+    for (std::size_t j = 0; j < count; ++j) {
+      const std::size_t i = first + j;
+      std::uint32_t& cell = s_.cell_of[i];
+      cell = kNoCell;
+      // A ray ending in range has a finite end inside the grid, so its key is the one the map's
+      // endpoint pass stamps.
+      if (!hit_ends_.empty() && hit_ends_[i] && s_.hits.contains(prepared_.end_key[i]))
+        s_.hits.mark(prepared_.end_key[i]);
+      const std::uint8_t kind = prepared_.kind[i];
+      if (kind != PreparedRays::kTraced && kind != PreparedRays::kNearFace) continue;
+      float& length = prepared_.length[i];
+      if (kind == PreparedRays::kNearFace) {
+        // The cells decide its walk up to `from`, walkTail the rest.
+        const float from = length - float(tail_back_);
+        if (!(from > 0.0f)) continue;  // short: walked whole
+        s_.true_length[i] = length;
+        length = from;
+      }
+      // Longer rays (no cut at the reach) could leave the grid: walked.
+      if (length > limit || !in_image[j]) continue;
+      cell = std::uint32_t(int(w[j]) * v_.width + int(u[j]));
+    }
+  }
+
+ private:
+  // The image point of each direction, and whether it lies in the image with c_z >= kMinAxial |c|.
+  void project(std::size_t count, const float (&dir)[3][kRayChunk], double* u, double* w,
+               std::uint8_t* in_image) const {
+    std::size_t j = 0;
+#if defined(__SSE2__)
+    __m128d r[3][3];
+    for (int a = 0; a < 3; ++a)
+      for (int b = 0; b < 3; ++b) r[a][b] = _mm_set1_pd(v_.r[a][b]);
+    const __m128d fx = _mm_set1_pd(v_.fx), fy = _mm_set1_pd(v_.fy);
+    const __m128d cx = _mm_set1_pd(v_.cx), cy = _mm_set1_pd(v_.cy);
+    const __m128d width = _mm_set1_pd(double(v_.width)), height = _mm_set1_pd(double(v_.height));
+    const __m128d axial2 = _mm_set1_pd(kMinAxial * kMinAxial), zero = _mm_setzero_pd();
+    const __m128d one = _mm_set1_pd(1.0);
+    for (; j + 2 <= count; j += 2) {
+      __m128d d[3], c[3];
+      for (int k = 0; k < 3; ++k)
+        d[k] = _mm_cvtps_pd(
+            _mm_castsi128_ps(_mm_loadl_epi64(reinterpret_cast<const __m128i*>(&dir[k][j]))));
+      for (int k = 0; k < 3; ++k)
+        c[k] = _mm_add_pd(_mm_add_pd(_mm_mul_pd(r[k][0], d[0]), _mm_mul_pd(r[k][1], d[1])),
+                          _mm_mul_pd(r[k][2], d[2]));
+      const __m128d norm2 = _mm_add_pd(_mm_add_pd(_mm_mul_pd(c[0], c[0]), _mm_mul_pd(c[1], c[1])),
+                                       _mm_mul_pd(c[2], c[2]));
+      __m128d ok = _mm_and_pd(_mm_cmpgt_pd(c[2], zero),
+                              _mm_cmpge_pd(_mm_mul_pd(c[2], c[2]), _mm_mul_pd(axial2, norm2)));
+      const __m128d inv = _mm_div_pd(one, c[2]);
+      const __m128d uu = _mm_add_pd(_mm_mul_pd(_mm_mul_pd(fx, c[0]), inv), cx);
+      const __m128d ww = _mm_add_pd(_mm_mul_pd(_mm_mul_pd(fy, c[1]), inv), cy);
+      ok = _mm_and_pd(ok, _mm_and_pd(_mm_cmpge_pd(uu, zero), _mm_cmpge_pd(ww, zero)));
+      ok = _mm_and_pd(ok, _mm_and_pd(_mm_cmplt_pd(uu, width), _mm_cmplt_pd(ww, height)));
+      _mm_storeu_pd(u + j, uu);
+      _mm_storeu_pd(w + j, ww);
+      const int mask = _mm_movemask_pd(ok);
+      in_image[j] = mask & 1;
+      in_image[j + 1] = (mask >> 1) & 1;
+    }
+#endif
+    for (; j < count; ++j) {
+      double c[3];
+      for (int k = 0; k < 3; ++k)
+        c[k] = v_.r[k][0] * dir[0][j] + v_.r[k][1] * dir[1][j] + v_.r[k][2] * dir[2][j];
+      // c_z >= kMinAxial |c|, without the square root.
+      const bool axial = c[2] > 0.0 && c[2] * c[2] >= kMinAxial * kMinAxial *
+                                                          (c[0] * c[0] + c[1] * c[1] + c[2] * c[2]);
+      const double inv = 1.0 / c[2];
+      u[j] = v_.fx * c[0] * inv + v_.cx;
+      w[j] = v_.fy * c[1] * inv + v_.cy;
+      in_image[j] = axial && u[j] >= 0.0 && w[j] >= 0.0 && u[j] < v_.width && w[j] < v_.height;
+    }
+  }
+
+  const View& v_;
+  PreparedRays& prepared_;
+  ProjectiveScratch& s_;
+  std::span<const std::uint8_t> hit_ends_;
+  double reach_, tail_back_;
+};
+
+// Sorts the rays with a cell into cell order (CSR: scratch.cell_start, scratch.sorted), lists the
+// others that leave the origin's voxel as fragile (walked whole) and the near-face rays with a cell
+// as tails. A camera's own scan arrives in cell order (one ray per pixel, row by row), which one
+// pass recognises; otherwise a counting sort. Returns the number of rays sorted.
+std::size_t sortIntoCells(ProjectiveScratch& s, std::size_t cells) {
+  const std::size_t n = s.cell_of.size();
+  const PreparedRays& prepared = s.prepared;
+  s.fragile.clear();
+  s.tails.clear();
+  s.cell_start.resize(cells + 1);
+  s.sorted.resize(n);
+  std::size_t traced = 0, filled = 0;  // cell_start[0 .. filled] are final
+  bool ordered = true;
+  for (std::size_t i = 0; i < n; ++i) {
+    const std::uint32_t c = s.cell_of[i];
+    if (c == kNoCell) {
+      if (prepared.kind[i] != PreparedRays::kInOrigin) s.fragile.push_back(std::uint32_t(i));
+      continue;
+    }
+    if (prepared.kind[i] == PreparedRays::kNearFace)
+      s.tails.push_back({std::uint32_t(i), s.true_length[i]});
+    if (!ordered) continue;
+    if (c + 1 < filled) {
+      ordered = false;  // out of order: counting sort below
+      continue;
+    }
+    while (filled <= c) s.cell_start[filled++] = std::uint32_t(traced);
+    s.sorted[traced++] = std::uint32_t(i);
+  }
+  if (ordered) {
+    while (filled <= cells) s.cell_start[filled++] = std::uint32_t(traced);
+    s.sorted.resize(traced);
+    return traced;
+  }
+  std::fill(s.cell_start.begin(), s.cell_start.end(), 0u);
+  traced = 0;
+  for (std::size_t i = 0; i < n; ++i)
+    if (s.cell_of[i] != kNoCell) {
+      ++s.cell_start[s.cell_of[i] + 1];
+      ++traced;
+    }
+  for (std::size_t c = 0; c < cells; ++c) s.cell_start[c + 1] += s.cell_start[c];
+  s.sorted.resize(traced);
+  s.fill.assign(s.cell_start.begin(), s.cell_start.end() - 1);
+  for (std::size_t i = 0; i < n; ++i) {
+    const std::uint32_t c = s.cell_of[i];
+    if (c != kNoCell) s.sorted[s.fill[c]++] = std::uint32_t(i);
+  }
+  return traced;
+}
+
 double secondsSince(std::chrono::steady_clock::time_point t0) {
   return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
 }
@@ -544,92 +773,42 @@ bool markRaysProjective(const KeyCoder& coder, const Eigen::Vector3f& origin,
   if (near_faces >= 2) return false;
   if (!grid.reset(coder, origin, reach)) return false;
   PreparedRays& prepared = scratch.prepared;
-  if (!prepareRays(coder, origin, ends, prepared, false)) return false;
   const std::size_t n = ends.size();
-  const ScanProjection p = projection ? *projection : virtualProjection(prepared);
-  if (p.width <= 0 || p.height <= 0) return false;
-
-  View v;
-  for (int i = 0; i < 3; ++i)
-    for (int j = 0; j < 3; ++j) v.r[i][j] = p.camera_R_world(i, j);
-  v.fx = p.fx, v.fy = p.fy, v.cx = p.cx, v.cy = p.cy;
-  v.width = p.width, v.height = p.height;
-  v.resolution = res;
-  v.min_focal = std::min(std::fabs(p.fx), std::fabs(p.fy));
-  for (int a = 0; a < 3; ++a) {
-    v.origin[a] = double(origin[a]);
-    v.origin_key[a] = prepared.origin_key.k[a];
-  }
-
   const bool use_hits = !hit_ends.empty() && hit_ends.size() == n;
-  if (use_hits) {
-    scratch.hits.reset(coder, origin, reach);  // the same box as the grid
-  }
-  // Cells: the projection of each traced ray's float direction. A near-face ray's end voxel is
-  // entered at most a voxel diagonal before its length: its walk is exact up to twice that.
-  const double tail_back = 2.0 * std::sqrt(3.0) * res;
-  scratch.tails.clear();
-  for (std::size_t i = 0; i < n; ++i)
-    if (prepared.kind[i] == PreparedRays::kNearFace)
-      scratch.tails.push_back({std::uint32_t(i), prepared.length[i]});
+  if (use_hits) scratch.hits.reset(coder, origin, reach);  // the same box as the grid
   scratch.cell_of.resize(n);
-  tbb::parallel_for(
-      tbb::blocked_range<std::size_t>(0, n, 8192),
-      [&](const tbb::blocked_range<std::size_t>& range) {
-        for (std::size_t i = range.begin(); i < range.end(); ++i) {
-          std::uint32_t& cell = scratch.cell_of[i];
-          cell = kNoCell;
-          // A ray ending in range has a finite end inside the grid, so its key
-          // is the one the map's endpoint pass stamps.
-          if (use_hits && hit_ends[i] && scratch.hits.contains(prepared.end_key[i]))
-            scratch.hits.mark(prepared.end_key[i]);
-          const std::uint8_t kind = prepared.kind[i];
-          if (kind != PreparedRays::kTraced && kind != PreparedRays::kNearFace) continue;
-          if (kind == PreparedRays::kNearFace) {
-            // The cells decide its walk up to tail_from, walkTail the rest.
-            const float from = prepared.length[i] - float(tail_back);
-            if (!(from > 0.0f)) continue;  // short: walked whole
-            prepared.length[i] = from;
-          }
-          // Longer rays (no cut at the reach) could leave the grid: walked.
-          if (prepared.length[i] > reach + res) continue;
-          const auto& d = prepared.direction[i];
-          double c[3];
-          for (int k = 0; k < 3; ++k) c[k] = v.r[k][0] * d[0] + v.r[k][1] * d[1] + v.r[k][2] * d[2];
-          // c_z >= kMinAxial |c|, without the square root.
-          if (!(c[2] > 0.0 &&
-                c[2] * c[2] >= kMinAxial * kMinAxial * (c[0] * c[0] + c[1] * c[1] + c[2] * c[2])))
-            continue;
-          const double inv = 1.0 / c[2];
-          const double u = v.fx * c[0] * inv + v.cx, w = v.fy * c[1] * inv + v.cy;
-          if (!(u >= 0.0 && w >= 0.0 && u < v.width && w < v.height)) continue;
-          cell = std::uint32_t(int(w) * v.width + int(u));
-        }
-      });
-  const std::size_t cells = std::size_t(v.width) * v.height;
-  scratch.cell_start.assign(cells + 1, 0);
-  scratch.fragile.clear();
-  std::size_t traced = 0;
-  for (std::size_t i = 0; i < n; ++i) {
-    if (scratch.cell_of[i] != kNoCell) {
-      ++scratch.cell_start[scratch.cell_of[i] + 1];
-      ++traced;
-    } else if (prepared.kind[i] != PreparedRays::kInOrigin) {
-      scratch.fragile.push_back(std::uint32_t(i));  // fragile, or outside the image
-    }
+  scratch.true_length.resize(n);
+  // A near-face ray's end voxel is entered at most a voxel diagonal before its length: its walk is
+  // exact up to twice that.
+  const double tail_back = 2.0 * std::sqrt(3.0) * res;
+  View v;
+  CellPass cells(v, prepared, scratch, use_hits ? hit_ends : std::span<const std::uint8_t>{}, reach,
+                 tail_back);
+  if (projection) {
+    v = makeView(*projection, res, origin);
+    // The cells are found in the same pass as the rays' set-up.
+    if (!prepareRays(coder, origin, ends, prepared, false, &cells)) return false;
+  } else {
+    // A virtual view needs every direction first.
+    if (!prepareRays(coder, origin, ends, prepared, false)) return false;
+    v = makeView(virtualProjection(prepared), res, origin);
+    if (v.width <= 0 || v.height <= 0) return false;
+    tbb::parallel_for(tbb::blocked_range<std::size_t>(0, n, 4096),
+                      [&](const tbb::blocked_range<std::size_t>& range) {
+                        float dir[3][kRayChunk];
+                        for (std::size_t c0 = range.begin(); c0 < range.end(); c0 += kRayChunk) {
+                          const std::size_t m = std::min(kRayChunk, range.end() - c0);
+                          for (std::size_t j = 0; j < m; ++j)
+                            for (int k = 0; k < 3; ++k) dir[k][j] = prepared.direction[c0 + j][k];
+                          cells.chunk(c0, m, dir);
+                        }
+                      });
   }
-  for (std::size_t c = 0; c < cells; ++c) scratch.cell_start[c + 1] += scratch.cell_start[c];
-  scratch.sorted.resize(traced);
-  {
-    std::vector<std::uint32_t>& fill = scratch.fill;
-    fill.assign(scratch.cell_start.begin(), scratch.cell_start.end() - 1);
-    for (std::size_t i = 0; i < n; ++i) {
-      const std::uint32_t c = scratch.cell_of[i];
-      if (c == kNoCell) continue;
-      scratch.sorted[fill[c]++] = std::uint32_t(i);
-    }
-  }
+  if (v.width <= 0 || v.height <= 0) return false;
+  for (int a = 0; a < 3; ++a) v.origin_key[a] = prepared.origin_key.k[a];
+  const std::size_t traced = sortIntoCells(scratch, std::size_t(v.width) * v.height);
   buildPyramid(scratch, v.width, v.height);
+  v.farthest = scratch.levels.back().hi[0];
   ProjectiveStats& stats = scratch.stats;
   stats.rays += traced + scratch.fragile.size();
   stats.fragile += scratch.fragile.size();

@@ -58,8 +58,9 @@ struct ProjectiveScratch {
     std::uint32_t ray;
     float length;  // its true length (the cells see a shorter one)
   };
-  std::vector<Tail> tails;  // near-face rays: cells up to a point, then walkTail
-  MarkGrid hits;            // end voxels of rays that end in range (with hit_ends)
+  std::vector<Tail> tails;         // near-face rays: cells up to a point, then walkTail
+  std::vector<float> true_length;  // per ray; set for near-face rays with a cell
+  MarkGrid hits;                   // end voxels of rays that end in range (with hit_ends)
   // Pyramid of per-cell length bounds, level 0 = cells; an empty cell has min 0 and max 0.
   struct Level {
     int width = 0, height = 0;

@@ -12,8 +12,67 @@
 
 namespace nbv {
 
+namespace {
+
+constexpr std::uint8_t kBad = 1, kFace = 2;
+
+// Per end point: key[k] = floor(inverse * end[k]) + kMaxValue, flags kBad when a coordinate is not
+// finite or the key is off the 16-bit space, kFace when the point lies within `margin` (in voxels)
+// of a face of its voxel.
+template <std::size_t kChunk>
+void endKeys(const Eigen::Vector3f* ends, std::size_t m, double inverse, double margin,
+             std::int32_t (&key)[3][kChunk], std::uint8_t* flags) {
+  std::fill(flags, flags + m, std::uint8_t(0));
+  for (int k = 0; k < 3; ++k) {
+    std::size_t j = 0;
+#if defined(__SSE2__)
+    const __m128d inv = _mm_set1_pd(inverse), limit = _mm_set1_pd(1e9), one = _mm_set1_pd(1.0);
+    const __m128d lo = _mm_set1_pd(margin), hi = _mm_set1_pd(1.0 - margin);
+    const __m128d abs_mask = _mm_castsi128_pd(_mm_set1_epi64x(0x7fffffffffffffffLL));
+    for (; j + 2 <= m; j += 2) {
+      const __m128d f = _mm_mul_pd(inv, _mm_set_pd(double(ends[j + 1][k]), double(ends[j][k])));
+      // |f| < 1e9 (false for NaN): the truncation below is then exact and in int32 range.
+      const int finite = _mm_movemask_pd(_mm_cmplt_pd(_mm_and_pd(f, abs_mask), limit));
+      const __m128i t = _mm_cvttpd_epi32(f);
+      __m128d whole = _mm_cvtepi32_pd(t);
+      const __m128d above = _mm_cmpgt_pd(whole, f);  // truncated up (negative f): floor is one less
+      whole = _mm_sub_pd(whole, _mm_and_pd(above, one));
+      const int down = _mm_movemask_pd(above);
+      const __m128d fraction = _mm_sub_pd(f, whole);
+      const int face =
+          _mm_movemask_pd(_mm_or_pd(_mm_cmplt_pd(fraction, lo), _mm_cmpgt_pd(fraction, hi)));
+      alignas(16) std::int32_t truncated[4];
+      _mm_store_si128(reinterpret_cast<__m128i*>(truncated), t);
+      for (int h = 0; h < 2; ++h) {
+        const std::int32_t v = truncated[h] - ((down >> h) & 1) + KeyCoder::kMaxValue;
+        key[k][j + h] = v;
+        if (!((finite >> h) & 1) || v < 0 || v >= 2 * KeyCoder::kMaxValue) flags[j + h] |= kBad;
+        if ((face >> h) & 1) flags[j + h] |= kFace;
+      }
+    }
+#endif
+    for (; j < m; ++j) {
+      const double f = inverse * double(ends[j][k]);
+      if (!(std::fabs(f) < 1e9)) {
+        flags[j] |= kBad;
+        key[k][j] = 0;
+        continue;
+      }
+      const double whole = std::floor(f);
+      const int v = int(whole) + KeyCoder::kMaxValue;
+      key[k][j] = v;
+      if (v < 0 || v >= 2 * KeyCoder::kMaxValue) flags[j] |= kBad;
+      const double fraction = f - whole;
+      if (fraction < margin || fraction > 1.0 - margin) flags[j] |= kFace;
+    }
+  }
+}
+
+}  // namespace
+
 bool prepareRays(const KeyCoder& coder, const Eigen::Vector3f& origin,
-                 std::span<const Eigen::Vector3f> ends, PreparedRays& rays, bool times) {
+                 std::span<const Eigen::Vector3f> ends, PreparedRays& rays, bool times,
+                 RayChunkVisitor* visitor) {
   VoxelKey origin_key;
   if (!coder.key(origin.cast<double>(), origin_key)) return false;
   rays.origin_key = origin_key;
@@ -37,7 +96,7 @@ bool prepareRays(const KeyCoder& coder, const Eigen::Vector3f& origin,
   tbb::parallel_for(
       tbb::blocked_range<std::size_t>(0, n, 4096),
       [&](const tbb::blocked_range<std::size_t>& range) {
-        constexpr std::size_t kChunk = 256;
+        constexpr std::size_t kChunk = kRayChunk;
         float dir[3][kChunk], length[kChunk];
         double t0[3][kChunk], td[3][kChunk];
         for (std::size_t c0 = range.begin(); c0 < range.end(); c0 += kChunk) {
@@ -82,33 +141,23 @@ bool prepareRays(const KeyCoder& coder, const Eigen::Vector3f& origin,
               td[k][j] = resolution / double(std::fabs(d));
             }
           }
+          // End keys (KeyCoder::key's floor(inverse * coordinate)) and the end point's place in
+          // its voxel, two rays at a time in SSE2; bit for bit the scalar arithmetic.
+          std::int32_t key[3][kChunk];
+          std::uint8_t flags[kChunk];  // kBad: not finite or off the key space; kFace: near a face
+          endKeys(ends.data() + c0, m, inverse, margin, key, flags);
           for (std::size_t j = 0; j < m; ++j) {
             const std::size_t i = c0 + j;
-            const Eigen::Vector3f& end = ends[i];
             std::uint8_t& kind = rays.kind[i];
-            if (!end.allFinite()) {
-              kind = PreparedRays::kFragile;  // forEachRayKey decides
-              continue;
-            }
-            // The end key (as KeyCoder::key) and the end point's distance to its voxel's faces.
-            bool fragile = false, near_face = false, same = true;
+            bool fragile = flags[j] & kBad, same = true;
             for (int k = 0; k < 3; ++k) {
-              const double f = inverse * double(end[k]);
-              if (!(std::fabs(f) < 1e9)) {
-                fragile = true;
-                break;
-              }
-              const double whole = std::floor(f);
-              const int key = int(whole) + KeyCoder::kMaxValue;
-              if (key < 0 || key >= 2 * KeyCoder::kMaxValue) fragile = true;
-              rays.end_key[i].k[k] = std::uint16_t(key);
-              same = same && key == int(origin_key.k[k]);
-              const double fraction = f - whole;
-              if (dir[k][j] == 0.0f) fragile = true;
-              if (fraction < margin || fraction > 1.0 - margin) near_face = true;
+              rays.end_key[i].k[k] = std::uint16_t(key[k][j]);
+              same = same && key[k][j] == int(origin_key.k[k]);
+              fragile = fragile || dir[k][j] == 0.0f;
             }
+            const bool near_face = flags[j] & kFace;
             if (fragile) {
-              kind = PreparedRays::kFragile;
+              kind = PreparedRays::kFragile;  // forEachRayKey decides
               continue;
             }
             if (same && !near_face) {
@@ -131,6 +180,7 @@ bool prepareRays(const KeyCoder& coder, const Eigen::Vector3f& origin,
             }
             r.length = double(length[j]);
           }
+          if (visitor) visitor->chunk(c0, m, dir);
         }
       });
   return true;

@@ -72,11 +72,25 @@ struct PreparedRays {
   std::vector<std::uint8_t> octant;  // bit a set: the ray steps +1 on axis a
 };
 
+// Rays are prepared in chunks of this many.
+constexpr std::size_t kRayChunk = 256;
+
+// Sees each chunk of rays [first, first + count) right after prepareRays has filled their entries,
+// on the thread that did (chunks run in parallel), with their float directions dir[axis][j] for
+// every ray of the chunk (also rays not kTraced; NaN for zero-length rays): a caller's own per-ray
+// pass then runs while the chunk is in cache.
+class RayChunkVisitor {
+ public:
+  virtual ~RayChunkVisitor() = default;
+  virtual void chunk(std::size_t first, std::size_t count, const float (&dir)[3][kRayChunk]) = 0;
+};
+
 // Fills `rays` for origin -> ends[i], in parallel; `times` false leaves rays.times empty (a caller
 // that needs the times of few rays makes them with rayTimes()). False when the origin is outside
 // the key space.
 bool prepareRays(const KeyCoder& coder, const Eigen::Vector3f& origin,
-                 std::span<const Eigen::Vector3f> ends, PreparedRays& rays, bool times = true);
+                 std::span<const Eigen::Vector3f> ends, PreparedRays& rays, bool times = true,
+                 RayChunkVisitor* visitor = nullptr);
 
 // The times of ray i from its float direction and length: the same IEEE operations as
 // prepareRays (and rayStart), so bit for bit the same values.
