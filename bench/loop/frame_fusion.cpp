@@ -1,6 +1,7 @@
 #include "loop/frame_fusion.h"
 
 #include <nbv/services.h>
+#include <tbb/parallel_for.h>
 
 #include <string>
 
@@ -41,19 +42,36 @@ void FrameFusion::fuse(SemanticMap& map, const SensorModel& sensor, const Invers
                        const Camera& camera, const Frame& frame, int stride) {
   const std::size_t npx = std::size_t(frame.width) * frame.height;
   const int K = npx ? int(probs_.size() / npx) : 0;  // the last segment()'s class count
-  points_.clear();
-  ranges_.clear();
-  class_rows_.clear();
-  for (int y = 0; y < frame.height; y += stride)
+  // Rows in parallel: count each row's returns, then write them at their row's offset, so the
+  // scan lists the returns in row-major order whatever the thread count.
+  const int rows = (frame.height + stride - 1) / stride;
+  row_start_.assign(std::size_t(rows) + 1, 0);
+  tbb::parallel_for(0, rows, [&](int r) {
+    const float* depth = frame.depth.data() + std::size_t(r) * stride * frame.width;
+    std::uint32_t count = 0;
+    for (int x = 0; x < frame.width; x += stride) count += depth[x] > 0.0f;
+    row_start_[std::size_t(r) + 1] = count;
+  });
+  for (int r = 0; r < rows; ++r) row_start_[std::size_t(r) + 1] += row_start_[std::size_t(r)];
+  const std::size_t n = row_start_.back();
+  points_.resize(n);
+  ranges_.resize(n);
+  class_rows_.resize(n * std::size_t(K));
+  tbb::parallel_for(0, rows, [&](int r) {
+    const int y = r * stride;
+    std::size_t out = row_start_[std::size_t(r)];
     for (int x = 0; x < frame.width; x += stride) {
       const std::size_t idx = std::size_t(y) * frame.width + x;
       const float d = frame.depth[idx];
       if (!(d > 0.0f)) continue;
       const Vec3 pc = pixelRay(camera.intrinsics, x, y) * double(d);
-      points_.push_back((frame.world_T_camera * pc).cast<float>());
-      ranges_.push_back(float(pc.norm()));
-      for (int k = 0; k < K; ++k) class_rows_.push_back(probs_[std::size_t(k) * npx + idx]);
+      points_[out] = (frame.world_T_camera * pc).cast<float>();
+      ranges_[out] = float(pc.norm());
+      for (int k = 0; k < K; ++k)
+        class_rows_[out * std::size_t(K) + std::size_t(k)] = probs_[std::size_t(k) * npx + idx];
+      ++out;
     }
+  });
   hit_log_odds_.resize(ranges_.size());
   sensor.hitLogOdds(ranges_, hit_log_odds_);
   ScanInput scan;

@@ -38,6 +38,7 @@ class FrameFusion {
  private:
   std::vector<float> probs_, ranges_, hit_log_odds_, class_rows_;
   std::vector<Eigen::Vector3f> points_;
+  std::vector<std::uint32_t> row_start_;
 };
 
 }  // namespace nbv
