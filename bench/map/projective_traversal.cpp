@@ -135,15 +135,23 @@ void buildPyramid(ProjectiveScratch& s, int width, int height) {
     ProjectiveScratch::Level& c = s.levels[l];
     c.width = (f.width + 1) / 2;
     c.height = (f.height + 1) / 2;
-    c.lo.assign(std::size_t(c.width) * c.height, kInf);
-    c.hi.assign(std::size_t(c.width) * c.height, 0.0f);
-    for (int y = 0; y < f.height; ++y)
-      for (int x = 0; x < f.width; ++x) {
-        const std::size_t from = std::size_t(y) * f.width + x;
-        const std::size_t to = std::size_t(y / 2) * c.width + x / 2;
-        c.lo[to] = std::min(c.lo[to], f.lo[from]);
-        c.hi[to] = std::max(c.hi[to], f.hi[from]);
-      }
+    c.lo.resize(std::size_t(c.width) * c.height);
+    c.hi.resize(std::size_t(c.width) * c.height);
+    tbb::parallel_for(tbb::blocked_range<int>(0, c.height, 16),
+                      [&](const tbb::blocked_range<int>& rows) {
+                        for (int y = rows.begin(); y < rows.end(); ++y)
+                          for (int x = 0; x < c.width; ++x) {
+                            float lo = kInf, hi = 0.0f;
+                            for (int fy = 2 * y; fy < std::min(2 * y + 2, f.height); ++fy)
+                              for (int fx = 2 * x; fx < std::min(2 * x + 2, f.width); ++fx) {
+                                const std::size_t from = std::size_t(fy) * f.width + fx;
+                                lo = std::min(lo, f.lo[from]);
+                                hi = std::max(hi, f.hi[from]);
+                              }
+                            c.lo[std::size_t(y) * c.width + x] = lo;
+                            c.hi[std::size_t(y) * c.width + x] = hi;
+                          }
+                      });
   }
 }
 
