@@ -13,12 +13,16 @@
 //   ours_hornung_rays    the same with one traversal per ray
 //   ours_hornung_serial  the serial reference path (parallel_fusion = false)
 //   ours_gaussian_k5     the axial Gaussian model (eqs. 6-7) with K = 5 class fusion
+//   ours_hornung_fast    ours_hornung with the free-space approximation of fusion.free_stride =
+//                        kFastStride (only every kFastStride-th pixel in x and y carves free
+//                        space; every point still marks its end voxel), with its own parity line
 // At the end it prints the parity of ours_hornung with octomap_exact (free / occupied / unknown
 // per workspace voxel), points/s, ms per scan, insertScan's phase times (FusionProfile of the best
 // iteration), bytes per voxel, memory, and the lines
 //   ratio fusion_vs_octomap <x>, ratio fusion_vs_octomap_discretized <x>,
 //   ratio fusion_1thread_vs_octomap_discretized <x> (ours on one thread, like OctoMap),
-//   parity fusion_vs_octomap <fraction>.
+//   parity fusion_vs_octomap <fraction>, and for ours_hornung_fast ratio fusion_fast_vs_octomap,
+//   ratio fusion_fast_vs_octomap_discretized, parity fusion_fast_vs_octomap.
 // `--quick` (or NBV_BENCH_QUICK=1) uses fewer poses and iterations (well under a minute).
 #include <benchmark/benchmark.h>
 #include <octomap/OcTree.h>
@@ -53,6 +57,7 @@ namespace {
 
 constexpr double kResolution = 0.4;
 constexpr int kClasses = 5;
+constexpr int kFastStride = 2;
 
 struct Scan {
   Vec3 origin;
@@ -61,6 +66,10 @@ struct Scan {
   std::vector<float> class_probs;  // points x kClasses
   double max_range = 20.0;
   ScanProjection projection;  // the camera's image
+  // ours_hornung_fast: the points of every kFastStride-th pixel in x and y (as FrameFusion lists
+  // them) and the projection of that sub-image.
+  std::vector<std::uint32_t> free_rays;
+  ScanProjection fast_projection;
 };
 
 struct Setup {
@@ -111,11 +120,14 @@ void prepare(bool quick) {
         scan.origin = f.world_T_camera.translation();
         scan.max_range = k.max_range;
         scan.projection = cameraProjection(k, f.world_T_camera);
+        scan.fast_projection = cameraProjection(k, f.world_T_camera, kFastStride);
         for (int y = 0; y < f.height; ++y)
           for (int x = 0; x < f.width; ++x) {
             const std::size_t idx = std::size_t(y) * f.width + x;
             const float d = f.depth[idx];
             if (!(d > 0.0f)) continue;
+            if (x % kFastStride == 0 && y % kFastStride == 0)
+              scan.free_rays.push_back(std::uint32_t(scan.points.size()));
             const Vec3 pc = pixelRay(k, x, y) * double(d);
             scan.points.push_back((f.world_T_camera * pc).cast<float>());
             scan.ranges.push_back(float(pc.norm()));
@@ -192,7 +204,8 @@ void BM_Octomap(benchmark::State& state, bool discretize) {
       benchmark::Counter(double(s.points), benchmark::Counter::kIsIterationInvariantRate);
 }
 
-void insertOurs(SemanticMap& map, const InverseModel& model, const SensorModel* gaussian) {
+void insertOurs(SemanticMap& map, const InverseModel& model, const SensorModel* gaussian,
+                bool fast = false) {
   std::vector<float> hits;
   for (const Scan& scan : setup().scans) {
     hits.resize(scan.points.size());
@@ -206,7 +219,8 @@ void insertOurs(SemanticMap& map, const InverseModel& model, const SensorModel* 
     in.hit_log_odds = hits;
     if (gaussian) in.class_probs = scan.class_probs;
     in.max_range = scan.max_range;
-    in.projection = &scan.projection;
+    in.projection = fast ? &scan.fast_projection : &scan.projection;
+    if (fast) in.free_rays = scan.free_rays;
     map.insertScan(in, model);
   }
 }
@@ -222,7 +236,7 @@ std::unique_ptr<SensorModel> gaussianSensor() {
 }
 
 void BM_Ours(benchmark::State& state, const char* name, bool gaussian, bool parallel,
-             Traversal traversal, int threads) {
+             Traversal traversal, int threads, bool fast) {
   const Setup& s = setup();
   std::unique_ptr<tbb::global_control> limit;
   if (threads > 0)
@@ -234,7 +248,7 @@ void BM_Ours(benchmark::State& state, const char* name, bool gaussian, bool para
   for (auto _ : state) {
     const auto t0 = Clock::now();
     SemanticMap map(mapConfig(gaussian ? kClasses : 0, parallel, traversal));
-    insertOurs(map, model, sensor.get());
+    insertOurs(map, model, sensor.get(), fast);
     benchmark::DoNotOptimize(map.observedCount());
     record(name, t0, &map.fusionProfile());
   }
@@ -286,9 +300,9 @@ void report() {
   const double scans = double(s.scans.size());
   std::printf("\nscene %s: %zu scans (M3, 512x288), %zu points, %.0f points/scan\n",
               s.scene_path.c_str(), s.scans.size(), s.points, double(s.points) / scans);
-  for (const char* n :
-       {"octomap_exact", "octomap_discretized", "ours_hornung_serial", "ours_hornung_rays",
-        "ours_hornung_bundles", "ours_hornung_1thread", "ours_hornung", "ours_gaussian_k5"})
+  for (const char* n : {"octomap_exact", "octomap_discretized", "ours_hornung_serial",
+                        "ours_hornung_rays", "ours_hornung_bundles", "ours_hornung_1thread",
+                        "ours_hornung", "ours_gaussian_k5", "ours_hornung_fast"})
     std::printf("%-20s %8.2f ms/scan %8.2f Mpoints/s\n", n, 1e3 * get(n) / scans,
                 double(s.points) / get(n) / 1e6);
   std::printf("phases, ms/scan: endpoints rays traverse free_update hit_update\n");
@@ -318,6 +332,9 @@ void report() {
   SemanticMap map(mapConfig(0));
   insertOurs(map, hornungOf(tree), nullptr);
   const Parity p = parity(map, tree);
+  SemanticMap fast_map(mapConfig(0));
+  insertOurs(fast_map, hornungOf(tree), nullptr, true);
+  const Parity pf = parity(fast_map, tree);
   SemanticMap semantic(mapConfig(kClasses));
   const auto sensor = gaussianSensor();
   insertOurs(semantic, sensor->inverseModel(), sensor.get());
@@ -355,6 +372,16 @@ void report() {
   std::printf("ratio fusion_1thread_vs_octomap_discretized %.2f\n",
               get("octomap_discretized") / get("ours_hornung_1thread"));
   std::printf("parity fusion_vs_octomap %.5f\n", double(p.agree) / p.voxels);
+  std::printf(
+      "fast (free_stride %d): workspace voxels agreeing %zu of %zu; known to either %zu, "
+      "agreeing %zu (%.4f)\n",
+      kFastStride, pf.agree, pf.voxels, pf.known, pf.known_agree,
+      double(pf.known_agree) / pf.known);
+  std::printf("ratio fusion_fast_vs_octomap %.2f\n",
+              get("octomap_exact") / get("ours_hornung_fast"));
+  std::printf("ratio fusion_fast_vs_octomap_discretized %.2f\n",
+              get("octomap_discretized") / get("ours_hornung_fast"));
+  std::printf("parity fusion_fast_vs_octomap %.5f\n", double(pf.agree) / pf.voxels);
 }
 
 }  // namespace
@@ -383,15 +410,17 @@ int main(int argc, char** argv) {
     bool gaussian, parallel;
     Traversal traversal;
     int threads;  // 0: all
-  } variants[] = {{"ours_hornung_serial", false, false, Traversal::kRays, 0},
-                  {"ours_hornung_rays", false, true, Traversal::kRays, 0},
-                  {"ours_hornung_bundles", false, true, Traversal::kBundles, 0},
-                  {"ours_hornung_1thread", false, true, Traversal::kProjective, 1},
-                  {"ours_hornung", false, true, Traversal::kProjective, 0},
-                  {"ours_gaussian_k5", true, true, Traversal::kProjective, 0}};
+    bool fast;
+  } variants[] = {{"ours_hornung_serial", false, false, Traversal::kRays, 0, false},
+                  {"ours_hornung_rays", false, true, Traversal::kRays, 0, false},
+                  {"ours_hornung_bundles", false, true, Traversal::kBundles, 0, false},
+                  {"ours_hornung_1thread", false, true, Traversal::kProjective, 1, false},
+                  {"ours_hornung", false, true, Traversal::kProjective, 0, false},
+                  {"ours_gaussian_k5", true, true, Traversal::kProjective, 0, false},
+                  {"ours_hornung_fast", false, true, Traversal::kProjective, 0, true}};
   for (const auto& v : variants)
     benchmark::RegisterBenchmark(v.name, nbv::BM_Ours, v.name, v.gaussian, v.parallel, v.traversal,
-                                 v.threads)
+                                 v.threads, v.fast)
         ->Iterations(iters)
         ->Unit(benchmark::kMillisecond);
   benchmark::Initialize(&n, args.argv.data());

@@ -10,11 +10,11 @@
 #include "loop/frame_fusion.h"
 #include "loop/run_manifest.h"
 #include "loop/world.h"
+#include "map/grid_view_gain.h"
 #include "map/map_collision.h"
 #include "map/map_view.h"
-#include "map/semantic_map.h"
-#include "map/grid_view_gain.h"
 #include "map/panorama_view_gain.h"
+#include "map/semantic_map.h"
 #include "map/view_gain.h"
 #include "metrics/json_file.h"
 #include "metrics/table.h"
@@ -133,8 +133,9 @@ void prepareOutputDir(const std::string& dir, bool force) {
   if (fs::exists(dir) && !fs::is_directory(dir))
     throw std::runtime_error(dir + ": exists and is not a folder");
   if (fs::exists(fs::path(dir) / "manifest.json") && !force)
-    throw std::runtime_error(dir + ": already holds a run (manifest.json); choose another --out "
-                                   "or pass --force to replace it");
+    throw std::runtime_error(dir +
+                             ": already holds a run (manifest.json); choose another --out "
+                             "or pass --force to replace it");
   fs::create_directories(dir, ec);
   if (ec) throw std::runtime_error(dir + ": cannot create folder: " + ec.message());
 }
@@ -155,11 +156,26 @@ nlohmann::json Episode::run(const EpisodeOptions& options) {
   manifest["status"] = "running";
   writeJson((out / "manifest.json").string(), manifest);
 
-  std::vector<std::string> columns = {
-      "iter",          "sim_time_s",    "x",         "y",          "z",
-      "yaw",           "path_length_m", "entropy_binary", "entropy_paper", "info_gain",
-      "occupied_cells", "free_cells",   "unknown_cells",  "render_ms",  "segment_ms",
-      "map_ms",        "plan_ms",       "collisions",     "plan_status", "plan_gain"};
+  std::vector<std::string> columns = {"iter",
+                                      "sim_time_s",
+                                      "x",
+                                      "y",
+                                      "z",
+                                      "yaw",
+                                      "path_length_m",
+                                      "entropy_binary",
+                                      "entropy_paper",
+                                      "info_gain",
+                                      "occupied_cells",
+                                      "free_cells",
+                                      "unknown_cells",
+                                      "render_ms",
+                                      "segment_ms",
+                                      "map_ms",
+                                      "plan_ms",
+                                      "collisions",
+                                      "plan_status",
+                                      "plan_gain"};
   for (const auto& name : classes.names) columns.push_back("occupied_" + columnName(name));
   for (const auto& name : classes.names) columns.push_back("coverage_" + columnName(name));
   // The planner's own statistics become "planner_<key>" columns, fixed by its first answer.
@@ -214,7 +230,7 @@ nlohmann::json Episode::run(const EpisodeOptions& options) {
         segment_ms += msSince(t0);
         t0 = Clock::now();
         fusion.fuse(s.map, *s.sensor, s.inverse, c.rig.cameras[ci], frames[ci],
-                    c.fusion_pixel_stride);
+                    c.fusion_pixel_stride, c.fusion_free_stride);
         map_ms += msSince(t0);
       }
 
@@ -222,7 +238,8 @@ nlohmann::json Episode::run(const EpisodeOptions& options) {
       const MapCounts counts = s.map.counts(ws);
       std::vector<double> occupied_per_class(K, 0.0);
       s.map.forEachObserved([&](const VoxelKey& key, const VoxelState& st) {
-        if (st.occupancy == Occupancy::kOccupied && st.label < K && ws.contains(s.map.coder().centre(key)))
+        if (st.occupancy == Occupancy::kOccupied && st.label < K &&
+            ws.contains(s.map.coder().centre(key)))
           occupied_per_class[st.label] += 1.0;
       });
       std::vector<double> coverage(K, 0.0);

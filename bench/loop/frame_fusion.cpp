@@ -39,31 +39,48 @@ void FrameFusion::segment(Segmenter& segmenter, const Camera& camera, const Fram
 }
 
 void FrameFusion::fuse(SemanticMap& map, const SensorModel& sensor, const InverseModel& inverse,
-                       const Camera& camera, const Frame& frame, int stride) {
+                       const Camera& camera, const Frame& frame, int stride, int free_stride) {
   const std::size_t npx = std::size_t(frame.width) * frame.height;
   const int K = npx ? int(probs_.size() / npx) : 0;  // the last segment()'s class count
   // Rows in parallel: count each row's returns, then write them at their row's offset, so the
   // scan lists the returns in row-major order whatever the thread count.
+  // With free_stride > 1, the returns of every free_stride-th sampled pixel in x and y carve free
+  // space (ScanInput::free_rays), listed the same way.
   const int rows = (frame.height + stride - 1) / stride;
+  const bool sparse = free_stride > 1;
+  auto carves = [&](int r, int column) {
+    return r % free_stride == 0 && column % free_stride == 0;
+  };
   row_start_.assign(std::size_t(rows) + 1, 0);
+  free_start_.assign(std::size_t(rows) + 1, 0);
   tbb::parallel_for(0, rows, [&](int r) {
     const float* depth = frame.depth.data() + std::size_t(r) * stride * frame.width;
-    std::uint32_t count = 0;
-    for (int x = 0; x < frame.width; x += stride) count += depth[x] > 0.0f;
+    std::uint32_t count = 0, carving = 0;
+    for (int x = 0, column = 0; x < frame.width; x += stride, ++column)
+      if (depth[x] > 0.0f) {
+        ++count;
+        carving += sparse && carves(r, column);
+      }
     row_start_[std::size_t(r) + 1] = count;
+    free_start_[std::size_t(r) + 1] = carving;
   });
-  for (int r = 0; r < rows; ++r) row_start_[std::size_t(r) + 1] += row_start_[std::size_t(r)];
+  for (int r = 0; r < rows; ++r) {
+    row_start_[std::size_t(r) + 1] += row_start_[std::size_t(r)];
+    free_start_[std::size_t(r) + 1] += free_start_[std::size_t(r)];
+  }
   const std::size_t n = row_start_.back();
+  free_rays_.resize(free_start_.back());
   points_.resize(n);
   ranges_.resize(n);
   class_rows_.resize(n * std::size_t(K));
   tbb::parallel_for(0, rows, [&](int r) {
     const int y = r * stride;
-    std::size_t out = row_start_[std::size_t(r)];
-    for (int x = 0; x < frame.width; x += stride) {
+    std::size_t out = row_start_[std::size_t(r)], carving = free_start_[std::size_t(r)];
+    for (int x = 0, column = 0; x < frame.width; x += stride, ++column) {
       const std::size_t idx = std::size_t(y) * frame.width + x;
       const float d = frame.depth[idx];
       if (!(d > 0.0f)) continue;
+      if (sparse && carves(r, column)) free_rays_[carving++] = std::uint32_t(out);
       const Vec3 pc = pixelRay(camera.intrinsics, x, y) * double(d);
       points_[out] = (frame.world_T_camera * pc).cast<float>();
       ranges_[out] = float(pc.norm());
@@ -81,8 +98,9 @@ void FrameFusion::fuse(SemanticMap& map, const SensorModel& sensor, const Invers
   scan.class_probs = class_rows_;
   scan.max_range = camera.intrinsics.max_range;
   const ScanProjection projection =
-      cameraProjection(camera.intrinsics, frame.world_T_camera, stride);
+      cameraProjection(camera.intrinsics, frame.world_T_camera, stride * free_stride);
   scan.projection = &projection;
+  if (sparse) scan.free_rays = free_rays_;
   map.insertScan(scan, inverse);
 }
 

@@ -32,13 +32,15 @@ class FrameFusion {
   void segment(Segmenter& segmenter, const Camera& camera, const Frame& frame, int num_classes);
   // The frame's returns, every `stride`-th pixel in x and y, each with its pixel's class
   // distribution from the last segment(), fused into the map as one scan from the camera centre.
+  // `free_stride` > 1: only every free_stride-th of those pixels in x and y carves free space (an
+  // approximation, see ScanInput::free_rays); every return still marks its end voxel.
   void fuse(SemanticMap& map, const SensorModel& sensor, const InverseModel& inverse,
-            const Camera& camera, const Frame& frame, int stride);
+            const Camera& camera, const Frame& frame, int stride, int free_stride = 1);
 
  private:
   std::vector<float> probs_, ranges_, hit_log_odds_, class_rows_;
   std::vector<Eigen::Vector3f> points_;
-  std::vector<std::uint32_t> row_start_;
+  std::vector<std::uint32_t> row_start_, free_start_, free_rays_;
 };
 
 }  // namespace nbv

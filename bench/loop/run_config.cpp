@@ -32,13 +32,15 @@ class Reader {
         std::string list;
         for (const auto& k : known) list += (list.empty() ? "" : ", ") + k;
         const std::string dotted = section.empty() ? key : section + "." + key;
-        throw ConfigError(where(kv.first, dotted) + ": unknown key '" + dotted + "'; expected one of: " + list);
+        throw ConfigError(where(kv.first, dotted) + ": unknown key '" + dotted +
+                          "'; expected one of: " + list);
       }
     }
   }
 
   template <typename T>
-  T get(const YAML::Node& parent, const std::string& key, const std::string& dotted, T fallback) const {
+  T get(const YAML::Node& parent, const std::string& key, const std::string& dotted,
+        T fallback) const {
     const YAML::Node n = parent[key];
     if (!n) return fallback;
     try {
@@ -51,7 +53,8 @@ class Reader {
   }
 
   template <typename T>
-  T positive(const YAML::Node& parent, const std::string& key, const std::string& dotted, T fallback) const {
+  T positive(const YAML::Node& parent, const std::string& key, const std::string& dotted,
+             T fallback) const {
     const T v = get<T>(parent, key, dotted, fallback);
     if (!(v > T(0)))
       throw ConfigError(where(parent[key], dotted) + ": key '" + dotted + "' must be > 0, got " +
@@ -66,7 +69,8 @@ class Reader {
     pc.where = node ? where(node, section) : file_;
     if (node && !node.IsMap())
       throw ConfigError(pc.where + ": '" + section + "' must be a map with at least 'type'");
-    pc.type = node && node["type"] ? get<std::string>(node, "type", section + ".type", "") : fallback_type;
+    pc.type = node && node["type"] ? get<std::string>(node, "type", section + ".type", "")
+                                   : fallback_type;
     if (pc.type.empty()) throw ConfigError(pc.where + ": '" + section + ".type' is required");
     try {
       pc.params = paramsFromYaml(node, file_, section + " '" + pc.type + "'", section, overrides_);
@@ -81,10 +85,14 @@ class Reader {
  private:
   template <typename T>
   static const char* typeName() {
-    if constexpr (std::is_same_v<T, bool>) return "true/false";
-    else if constexpr (std::is_integral_v<T>) return "an integer";
-    else if constexpr (std::is_floating_point_v<T>) return "a number";
-    else return "a string";
+    if constexpr (std::is_same_v<T, bool>)
+      return "true/false";
+    else if constexpr (std::is_integral_v<T>)
+      return "an integer";
+    else if constexpr (std::is_floating_point_v<T>)
+      return "a number";
+    else
+      return "a string";
   }
   std::string file_;
   std::set<std::string> overrides_;
@@ -137,7 +145,8 @@ RunConfig loadRunConfig(const std::string& path, const std::vector<Override>& ov
   try {
     root = YAML::LoadFile(path);
   } catch (const YAML::ParserException& e) {
-    throw ConfigError(path + ":" + std::to_string(e.mark.line + 1) + ": YAML syntax error: " + e.msg);
+    throw ConfigError(path + ":" + std::to_string(e.mark.line + 1) +
+                      ": YAML syntax error: " + e.msg);
   } catch (const YAML::Exception& e) {
     throw ConfigError(path + ": " + e.what());
   }
@@ -148,8 +157,9 @@ RunConfig loadRunConfig(const std::string& path, const std::vector<Override>& ov
     overridden.insert(o.key);
   }
   Reader r(path, overridden);
-  r.checkKeys(root, "", {"scene", "seed", "steps", "rig", "map", "uav", "fusion", "view_gain",
-                         "render", "stop", "output", "sensor", "segmenter", "gain", "planner"});
+  r.checkKeys(root, "",
+              {"scene", "seed", "steps", "rig", "map", "uav", "fusion", "view_gain", "render",
+               "stop", "output", "sensor", "segmenter", "gain", "planner"});
   RunConfig c;
   c.path = path;
   const std::string scene = r.get<std::string>(root, "scene", "scene", "");
@@ -177,10 +187,10 @@ RunConfig loadRunConfig(const std::string& path, const std::vector<Override>& ov
     c.uav.yaw_rate = r.positive<double>(u, "yaw_rate", "uav.yaw_rate", c.uav.yaw_rate);
   }
   if (const auto f = root["fusion"]) {
-    r.checkKeys(f, "fusion", {"pixel_stride", "traversal"});
+    r.checkKeys(f, "fusion", {"pixel_stride", "free_stride", "traversal"});
     c.fusion_pixel_stride = r.positive<int>(f, "pixel_stride", "fusion.pixel_stride", 1);
-    c.fusion_traversal =
-        r.get<std::string>(f, "traversal", "fusion.traversal", c.fusion_traversal);
+    c.fusion_free_stride = r.positive<int>(f, "free_stride", "fusion.free_stride", 1);
+    c.fusion_traversal = r.get<std::string>(f, "traversal", "fusion.traversal", c.fusion_traversal);
     if (c.fusion_traversal != "projective" && c.fusion_traversal != "bundles" &&
         c.fusion_traversal != "rays" && c.fusion_traversal != "serial")
       throw ConfigError(r.where(f["traversal"], "fusion.traversal") +
@@ -194,9 +204,10 @@ RunConfig loadRunConfig(const std::string& path, const std::vector<Override>& ov
         r.get<std::string>(v, "evaluator", "view_gain.evaluator", c.view_gain_evaluator);
     if (c.view_gain_evaluator != "grid" && c.view_gain_evaluator != "panorama" &&
         c.view_gain_evaluator != "pixel_rays")
-      throw ConfigError(r.where(v["evaluator"], "view_gain.evaluator") +
-                        ": key 'view_gain.evaluator': expected 'grid', 'panorama' or 'pixel_rays', got '" +
-                        c.view_gain_evaluator + "'");
+      throw ConfigError(
+          r.where(v["evaluator"], "view_gain.evaluator") +
+          ": key 'view_gain.evaluator': expected 'grid', 'panorama' or 'pixel_rays', got '" +
+          c.view_gain_evaluator + "'");
     c.view_gain_ray_stride = r.positive<int>(v, "ray_stride", "view_gain.ray_stride", 8);
     if (v["angular_step"])
       c.view_gain_angular_step =

@@ -3,6 +3,8 @@
 // name the file, line and key.
 #pragma once
 
+#include <nbv/params.h>
+#include <nbv/types.h>
 #include <yaml-cpp/yaml.h>
 
 #include <cstdint>
@@ -10,9 +12,6 @@
 #include <stdexcept>
 #include <string>
 #include <vector>
-
-#include <nbv/params.h>
-#include <nbv/types.h>
 
 namespace nbv {
 
@@ -28,9 +27,9 @@ struct PluginConfig {
 };
 
 struct UavConfig {
-  double radius = 0.5;          // m, collision sphere (map checks and the Bullet referee)
-  double speed = 1.0;           // m/s
-  double yaw_rate = 0.75;       // rad/s
+  double radius = 0.5;     // m, collision sphere (map checks and the Bullet referee)
+  double speed = 1.0;      // m/s
+  double yaw_rate = 0.75;  // rad/s
 };
 
 struct RunConfig {
@@ -43,6 +42,9 @@ struct RunConfig {
   Rig rig;
   UavConfig uav;
   int fusion_pixel_stride = 1;  // use every n-th pixel in x and y when fusing
+  // Approximation when > 1: of those pixels only every n-th in x and y carves free space
+  // (ScanInput::free_rays); 1 = every ray, the map OctoMap's insertPointCloud gives.
+  int fusion_free_stride = 1;
   // Free-space pass: projective, bundles, rays or serial; all give the identical map (speed only).
   std::string fusion_traversal = "projective";
   // 'grid' (all yaws in one pass, visibility by dynamic programming, values cached per map
@@ -50,7 +52,7 @@ struct RunConfig {
   std::string view_gain_evaluator = "grid";
   int view_gain_ray_stride = 8;         // pixel_rays: every n-th pixel's ray
   double view_gain_angular_step = 0.0;  // panorama: radians between rays; 0 = from the resolution
-  int max_stuck_steps = 30;      // consecutive "no path" answers before the run ends
+  int max_stuck_steps = 30;             // consecutive "no path" answers before the run ends
   bool write_images = false;
   // RGB look in the loop (only rendered when the segmenter reads RGB or images are written):
   // style A or B, lighting and colours drawn from the run seed, shadow rays on or off.

@@ -166,7 +166,8 @@ nlohmann::json buildSummary(const RunConfig& config, const SceneDescription& sce
   s["class_occupied"] = occ;
   s["class_surface_voxels"] = gt;
   s["inverse_model"] = inverse_model;
-  s["fusion_traversal"] = config.fusion_traversal;  // the same map on every path; speed only
+  s["fusion_traversal"] = config.fusion_traversal;      // the same map on every path; speed only
+  s["fusion_free_stride"] = config.fusion_free_stride;  // > 1: approximate free space
   for (const auto& p : plugins) s[p.kind] = {{"type", p.type}, {"params", p.params}};
   return s;
 }

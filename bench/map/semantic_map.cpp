@@ -102,6 +102,8 @@ struct SemanticMap::Storage {
   std::vector<double> prob_sum;       // endpoints.size() × K
   std::vector<Eigen::Vector3f> ends;  // where each ray's free part ends
   std::vector<std::uint8_t> in_range;
+  std::vector<Eigen::Vector3f> free_ends;  // with ScanInput::free_rays: their ends and in_range
+  std::vector<std::uint8_t> free_in_range;
   MarkGrid grid;
   BundleScratch bundles;
   ProjectiveScratch projective;
@@ -199,6 +201,12 @@ void SemanticMap::insertScan(const ScanInput& scan, const InverseModel& model) {
                                 std::to_string(scan.class_probs.size()) + " values; need " +
                                 std::to_string(n) + " endpoints x " + std::to_string(num_classes) +
                                 " classes, or none");
+  for (std::size_t j = 0; j < scan.free_rays.size(); ++j)
+    if (scan.free_rays[j] >= n || (j > 0 && scan.free_rays[j] <= scan.free_rays[j - 1]))
+      throw std::invalid_argument("insertScan: free_rays[" + std::to_string(j) +
+                                  "] = " + std::to_string(scan.free_rays[j]) +
+                                  "; need strictly ascending endpoint indices below " +
+                                  std::to_string(n));
   if (!(model.clamp_min_log_odds <= 0.0f && model.clamp_max_log_odds >= 0.0f))
     throw std::invalid_argument("insertScan: inverse model '" + model.name +
                                 "' has clamping bounds that do not contain log-odds 0");
@@ -247,6 +255,21 @@ void SemanticMap::insertScan(const ScanInput& scan, const InverseModel& model) {
         [&](const tbb::blocked_range<std::size_t>& r) { cut_rays(r.begin(), r.end()); });
   else
     cut_rays(0, n);
+
+  // The rays that carve free space: all, or the listed ones (gathered once for every path).
+  std::span<const Eigen::Vector3f> free_ends = st.ends;
+  std::span<const std::uint8_t> free_in_range = st.in_range;
+  if (!scan.free_rays.empty()) {
+    const std::size_t m = scan.free_rays.size();
+    st.free_ends.resize(m);
+    st.free_in_range.resize(m);
+    for (std::size_t j = 0; j < m; ++j) {
+      st.free_ends[j] = st.ends[scan.free_rays[j]];
+      st.free_in_range[j] = st.in_range[scan.free_rays[j]];
+    }
+    free_ends = st.free_ends;
+    free_in_range = st.free_in_range;
+  }
 
   // Pass 1: endpoint voxels of in-range rays, with their accumulated hit and class updates, in ray
   // order (so sums round the same on every path). Stamping endpoints first lets pass 2 tell free
@@ -310,8 +333,8 @@ void SemanticMap::insertScan(const ScanInput& scan, const InverseModel& model) {
     };
     if (config_.traversal == Traversal::kProjective) {
       const ProjectiveStats before = st.projective.stats;
-      marked = markRaysProjective(coder_, origin, st.ends, st.in_range, scan.projection, max_range,
-                                  st.grid, st.projective);
+      marked = markRaysProjective(coder_, origin, free_ends, free_in_range, scan.projection,
+                                  max_range, st.grid, st.projective);
       const ProjectiveStats& after = st.projective.stats;
       add(before, after);
       st.profile.boxes += after.boxes - before.boxes;
@@ -322,13 +345,13 @@ void SemanticMap::insertScan(const ScanInput& scan, const InverseModel& model) {
     }
     if (config_.traversal != Traversal::kRays) {
       const BundleStats before = st.bundles.stats;
-      marked = markRayBundles(coder_, origin, st.ends, max_range, st.grid, st.bundles);
+      marked = markRayBundles(coder_, origin, free_ends, max_range, st.grid, st.bundles);
       const BundleStats& after = st.bundles.stats;
       add(before, after);
       st.profile.bundles += after.bundles - before.bundles;
       st.profile.bundle_tests += after.tests - before.tests;
     } else {
-      marked = markRays(coder_, origin, st.ends, max_range, st.grid);
+      marked = markRays(coder_, origin, free_ends, max_range, st.grid);
       st.profile.traverse += seconds(t0, Clock::now());
     }
   };
@@ -378,7 +401,7 @@ void SemanticMap::insertScan(const ScanInput& scan, const InverseModel& model) {
       }
       return true;
     };
-    for (std::size_t i = 0; i < n; ++i) forEachRayKey(coder_, origin, st.ends[i], free_voxel);
+    for (const Eigen::Vector3f& end : free_ends) forEachRayKey(coder_, origin, end, free_voxel);
   }
   const Clock::time_point t_free = Clock::now();
   st.profile.free_update += seconds(t_marked, t_free);

@@ -50,8 +50,8 @@ struct FusionProfile {
   double free_update = 0.0;  // miss updates (serial path: includes its traversal)
   double hit_update = 0.0;   // hit and class updates of the endpoint voxels
   std::size_t rays_traced = 0, rays_fragile = 0, exact_ties = 0;
-  std::size_t bundles = 0, bundle_tests = 0;                 // bundle path
-  std::size_t boxes = 0, voxel_tests = 0, ray_tests = 0;     // projective path
+  std::size_t bundles = 0, bundle_tests = 0;              // bundle path
+  std::size_t boxes = 0, voxel_tests = 0, ray_tests = 0;  // projective path
   std::size_t fallbacks = 0;  // scans the projective path handed to the bundle path
 };
 
@@ -67,6 +67,12 @@ struct ScanInput {
   // traversal then finds one ray per pixel. Optional, and only a speed hint: any projection
   // centred on the origin gives the same map.
   const ScanProjection* projection = nullptr;
+  // Approximation, off when empty: only the rays of these endpoints (indices, strictly ascending)
+  // carve free space; every endpoint still gets its occupied update. FrameFusion lists every
+  // free_stride-th pixel in x and y (fusion.free_stride); the projection should then be the one of
+  // that sub-image. Voxels crossed only by the other rays stay as they were: on the shipyard
+  // benchmark 0.14 % (stride 2) of the workspace voxels end in another state than OctoMap's.
+  std::span<const std::uint32_t> free_rays;
 };
 
 // Sums over voxels inside some bounds.

@@ -101,6 +101,43 @@ TEST(CiDockRun, EveryFreeSpacePassGivesTheSameRun) {
   EXPECT_FALSE(fs::exists(bad));
 }
 
+// fusion.free_stride = 2 (an approximation: only every second pixel per axis carves free space) is
+// recorded, changes the map, and is itself path-independent: projective and serial fusion give the
+// same run.
+TEST(CiDockRun, FreeStrideIsRecordedAndPathIndependent) {
+  std::vector<fs::path> outs;
+  for (const char* traversal : {"projective", "serial"}) {
+    outs.push_back(scratch(std::string("ci_dock_free_stride_") + traversal));
+    const Result r = runCli("-q run " + kConfig + " --steps 12 --seed 3 --set rig=M3 --set " +
+                            "fusion.traversal=" + traversal + " --set fusion.free_stride=2 --out " +
+                            outs.back().string());
+    ASSERT_EQ(r.code, 0) << r.output;
+    const auto summary = nlohmann::json::parse(slurp(outs.back() / "summary.json"));
+    EXPECT_EQ(summary["fusion_free_stride"].get<int>(), 2);
+  }
+  EXPECT_EQ(slurp(outs[0] / "trajectory.csv"), slurp(outs[1] / "trajectory.csv"));
+  EXPECT_EQ(slurp(outs[0] / "map.ply"), slurp(outs[1] / "map.ply"));
+  const fs::path exact = scratch("ci_dock_free_stride_exact");
+  const Result r =
+      runCli("-q run " + kConfig + " --steps 1 --seed 3 --set rig=M3 --out " + exact.string());
+  ASSERT_EQ(r.code, 0) << r.output;
+  const fs::path sparse = scratch("ci_dock_free_stride_sparse");
+  const Result rs = runCli("-q run " + kConfig + " --steps 1 --seed 3 --set rig=M3 --set " +
+                           "fusion.free_stride=2 --out " + sparse.string());
+  ASSERT_EQ(rs.code, 0) << rs.output;
+  const auto a = nlohmann::json::parse(slurp(exact / "summary.json"));
+  const auto b = nlohmann::json::parse(slurp(sparse / "summary.json"));
+  EXPECT_EQ(a["fusion_free_stride"].get<int>(), 1);
+  EXPECT_EQ(a["occupied_cells"], b["occupied_cells"]);  // every return still marks its end voxel
+  EXPECT_LT(b["free_cells"].get<double>(), a["free_cells"].get<double>());
+  EXPECT_GT(b["free_cells"].get<double>(), 0.95 * a["free_cells"].get<double>());
+  const fs::path bad = scratch("ci_dock_free_stride_bad");
+  const Result rb = runCli("run " + kConfig + " --set fusion.free_stride=0 --out " + bad.string());
+  EXPECT_EQ(rb.code, 2) << rb.output;
+  EXPECT_NE(rb.output.find("fusion.free_stride"), std::string::npos) << rb.output;
+  EXPECT_FALSE(fs::exists(bad));
+}
+
 TEST(CliErrors, UnknownConfigKeyNamesFileLineAndKey) {
   const fs::path dir = scratch("bad_key");
   fs::create_directories(dir);

@@ -6,6 +6,7 @@
 #include <octomap/OcTree.h>
 
 #include <cmath>
+#include <string>
 #include <vector>
 
 #include "map/log_odds.h"
@@ -116,6 +117,76 @@ TEST(MapOctomapParity, RepeatedScansFromSeveralOriginsMatch) {
   for (int round = 0; round < 3; ++round)
     for (const auto& o : origins) pair.insert(o, boxScan(o, 1500, rng), round == 1 ? -1.0 : 6.0);
   pair.expectSame();
+}
+
+// ScanInput::free_rays (the fusion.free_stride approximation): the listed rays carve free space,
+// every endpoint is marked occupied. OctoMap's own computeUpdate on the listed points (free) and on
+// all points (occupied), applied as insertPointCloud applies them, is the expected map, on every
+// free-space path.
+TEST(MapOctomapParity, FreeRaysCarveOnlyTheirOwnFreeSpace) {
+  using Traversal = MapConfig::Traversal;
+  for (const Traversal traversal :
+       {Traversal::kProjective, Traversal::kBundles, Traversal::kRays}) {
+    for (const bool parallel : {true, false}) {
+      MapConfig config;
+      config.traversal = traversal;
+      config.parallel_fusion = parallel;
+      Pair pair(config);
+      pair.tree.setOccupancyThres(0.7);
+      Rng rng(23);
+      for (const Eigen::Vector3f& origin :
+           {Eigen::Vector3f(0.13f, 0.37f, 1.05f), Eigen::Vector3f(2.0f, 1.2f, 0.4f)}) {
+        const std::vector<Eigen::Vector3f> points = boxScan(origin, 3000, rng);
+        octomap::Pointcloud all, listed;
+        std::vector<std::uint32_t> free_rays;
+        for (std::size_t i = 0; i < points.size(); ++i) {
+          all.push_back(points[i][0], points[i][1], points[i][2]);
+          if (i % 3 == 0) {
+            listed.push_back(points[i][0], points[i][1], points[i][2]);
+            free_rays.push_back(std::uint32_t(i));
+          }
+        }
+        const octomap::point3d o(origin[0], origin[1], origin[2]);
+        octomap::KeySet free_listed, occupied_listed, free_all, occupied_all;
+        pair.tree.computeUpdate(listed, o, free_listed, occupied_listed, 5.0);
+        pair.tree.computeUpdate(all, o, free_all, occupied_all, 5.0);
+        for (const auto& k : free_listed)
+          if (!occupied_all.count(k)) pair.tree.updateNode(k, false);
+        for (const auto& k : occupied_all) pair.tree.updateNode(k, true);
+        std::vector<float> hits(points.size(), pair.tree.getProbHitLog());
+        ScanInput scan;
+        scan.origin = origin.cast<double>();
+        scan.endpoints = points;
+        scan.hit_log_odds = hits;
+        scan.max_range = 5.0;
+        scan.free_rays = free_rays;
+        pair.map.insertScan(scan, pair.model);
+        // The approximation is visible: fewer rays carve less free space than all of them.
+        EXPECT_LT(free_listed.size(), free_all.size());
+      }
+      pair.expectSame();
+    }
+  }
+}
+
+TEST(MapOctomapParity, FreeRaysOutOfOrderAreRefused) {
+  SemanticMap map{MapConfig{}};
+  const std::vector<Eigen::Vector3f> points{{1.0f, 0.0f, 0.0f}, {2.0f, 0.0f, 0.0f}};
+  const std::vector<float> hits(2, 0.85f);
+  const std::vector<std::uint32_t> bad{1, 0};
+  ScanInput scan;
+  scan.endpoints = points;
+  scan.hit_log_odds = hits;
+  scan.free_rays = bad;
+  InverseModel model;
+  model.miss_log_odds = -0.4f;
+  try {
+    map.insertScan(scan, model);
+    FAIL() << "accepted free_rays out of order";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("free_rays[1] = 0"), std::string::npos) << e.what();
+  }
+  EXPECT_EQ(map.observedCount(), 0u);  // nothing was written
 }
 
 TEST(MapOctomapParity, ComputeRayKeysMatchesOctomap) {
