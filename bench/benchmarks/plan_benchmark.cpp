@@ -6,12 +6,14 @@
 // cache starts empty). Prints the median plan time (CPU time of this thread) with its breakdown
 // (view gain, map collision checks, the rest: sampling and tree), the same at gain range 8 m, and
 //   ratio plan_grid_vs_reference <reference-evaluator plan time / grid plan time>.
-// `--quick` (or NBV_BENCH_QUICK=1) plans fewer times.
+// `--quick` (or NBV_BENCH_QUICK=1) plans fewer times; `--no-reference` skips the reference plans
+// (for profiling the grid evaluator).
 #include <benchmark/benchmark.h>
 
 #include <algorithm>
 #include <cstdio>
 #include <ctime>
+#include <string>
 #include <vector>
 
 #include "../../plugins/planners/rrt_nbv/rrt_explorer.h"
@@ -36,6 +38,7 @@ struct TimedViewGain : ViewGain {
   const ViewGain& inner;
   mutable double seconds = 0.0;
   mutable int calls = 0;
+  mutable GridViewGainStats work{};  // summed over the calls (grid evaluator only)
   explicit TimedViewGain(const ViewGain& v) : inner(v) {}
   void evaluate(const Vec3& p, std::span<const double> yaws, std::span<double> gains,
                 const ViewGainOptions& o) const override {
@@ -43,6 +46,15 @@ struct TimedViewGain : ViewGain {
     inner.evaluate(p, yaws, gains, o);
     seconds += threadCpuSeconds() - t0;
     ++calls;
+    if (dynamic_cast<const GridViewGain*>(&inner)) {
+      const GridViewGainStats st = GridViewGain::lastStats();
+      work.cells += st.cells;
+      work.in_view += st.in_view;
+      work.rays += st.rays;
+      work.visible += st.visible;
+      work.valued += st.valued;
+      work.bricks_filled += st.bricks_filled;
+    }
   }
 };
 struct TimedCollision : CollisionChecker {
@@ -65,6 +77,7 @@ struct TimedCollision : CollisionChecker {
 
 struct PlanTimes {
   double total = 0, gain = 0, collision = 0, nodes = 0, gain_calls = 0;  // medians (ms, counts)
+  GridViewGainStats work{};  // per gain call, over all plans
 };
 
 double median(std::vector<double> v) {
@@ -94,6 +107,8 @@ PlanTimes planTimes(MakeView&& make_view, double gain_range, int plans) {
   Setup& s = setup();
   MapCollisionChecker collision(*s.map);
   std::vector<double> total, gain, coll, nodes, calls;
+  GridViewGainStats work{};
+  std::size_t all_calls = 0;
   for (int i = 0; i < plans; ++i) {
     const auto view = make_view(gain_range);
     TimedViewGain timed_view(*view);
@@ -113,9 +128,20 @@ PlanTimes planTimes(MakeView&& make_view, double gain_range, int plans) {
     coll.push_back(1e3 * timed_collision.seconds);
     nodes.push_back(double(explorer.tree().size() - 1));
     calls.push_back(timed_view.calls);
+    all_calls += std::size_t(timed_view.calls);
+    const GridViewGainStats& w = timed_view.work;
+    work.cells += w.cells;
+    work.in_view += w.in_view;
+    work.rays += w.rays;
+    work.visible += w.visible;
+    work.valued += w.valued;
+    work.bricks_filled += w.bricks_filled;
     benchmark::DoNotOptimize(r.gain);
   }
-  return {median(total), median(gain), median(coll), median(nodes), median(calls)};
+  const std::size_t c = std::max<std::size_t>(1, all_calls);
+  work = {work.cells / c,   work.in_view / c, work.rays / c,
+          work.visible / c, work.valued / c,  work.bricks_filled / c};
+  return {median(total), median(gain), median(coll), median(nodes), median(calls), work};
 }
 
 auto gridView() {
@@ -142,6 +168,12 @@ void print(const char* what, double range, const PlanTimes& t) {
       "collision %.2f ms, sampling and tree %.2f ms), %.0f nodes\n",
       what, range, t.total, t.gain, t.gain_calls, t.collision,
       std::max(0.0, t.total - t.gain - t.collision), t.nodes);
+  if (t.work.cells)
+    std::printf(
+        "  per gain call: %zu voxels in range, %zu in view and worth > 0, %zu exact rays, %zu "
+        "counted, %zu newly valued, %zu bricks read\n",
+        t.work.cells, t.work.in_view, t.work.rays, t.work.visible, t.work.valued,
+        t.work.bricks_filled);
 }
 
 }  // namespace
@@ -150,6 +182,14 @@ void print(const char* what, double range, const PlanTimes& t) {
 int main(int argc, char** argv) {
   nbv::bench_args::Args args = nbv::bench_args::parse(argc, argv, "--benchmark_min_time=0.2");
   const bool quick = args.quick;
+  bool with_reference = true;
+  for (auto it = args.argv.begin(); it != args.argv.end();)
+    if (std::string(*it) == "--no-reference") {
+      with_reference = false;
+      it = args.argv.erase(it);
+    } else {
+      ++it;
+    }
   int n = args.argc();
   nbv::bench_map::prepare(quick);
   benchmark::Initialize(&n, args.argv.data());
@@ -162,6 +202,7 @@ int main(int argc, char** argv) {
   nbv::print("grid", nbv::kRunGainRange, grid);
   const nbv::PlanTimes grid8 = nbv::planTimes(nbv::gridView(), 8.0, plans);
   nbv::print("grid", 8.0, grid8);
+  if (!with_reference) return 0;
   const nbv::PlanTimes ref =
       nbv::planTimes(nbv::referenceView(), nbv::kRunGainRange, quick ? 3 : 5);
   nbv::print("reference", nbv::kRunGainRange, ref);

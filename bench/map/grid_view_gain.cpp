@@ -3,16 +3,15 @@
 #include <algorithm>
 #include <array>
 #include <atomic>
-#include <bit>
 #include <cmath>
 #include <limits>
 #include <memory>
-#include <mutex>
 #include <numbers>
 #include <stdexcept>
 #include <string>
 
 #include "map/gain_batch.h"
+#include "map/log_odds.h"
 #include "map/voxel_walk.h"
 
 namespace nbv {
@@ -21,13 +20,35 @@ namespace {
 constexpr int kBrickShift = 3;
 constexpr int kBrickSide = 1 << kBrickShift;
 constexpr int kBrickVoxels = kBrickSide * kBrickSide * kBrickSide;
-// Bricks kept per thread before the cache starts afresh (about 5 KB each).
+// Bricks kept per thread before the cache starts afresh (about 2.5 KB each).
 constexpr std::size_t kMaxBricks = 1u << 14;
 // Largest brick table (one int32 per brick of the workspace); bigger workspaces are not cached.
 constexpr std::size_t kMaxTable = 1u << 24;
 
 constexpr std::uint8_t kAny = 1;  // some monotone lattice path from the origin is free
 constexpr std::uint8_t kAll = 2;  // every one is
+
+// Centres this close (metres) to a frustum bound, or columns this close to a side plane (relative),
+// get the reference's own test: the closed form and the test may round differently there.
+constexpr double kBoundEps = 1e-7;
+constexpr double kSideEps = 1e-9;
+
+// Columns nearer the body than this see every view (the gate's margin grows near the body).
+constexpr double kGateRadius = 2.0;
+constexpr int kGateBins = 256;
+
+// atan2 within 1e-5 rad (a minimax polynomial on [0, 1] and octant symmetry); the gate's margin
+// covers the error.
+double fastAtan2(double y, double x) {
+  const double ax = std::abs(x), ay = std::abs(y);
+  const double mx = std::max(ax, ay), mn = std::min(ax, ay);
+  if (mx == 0.0) return 0.0;
+  const double a = mn / mx, s = a * a;
+  double r = ((-0.0464964749 * s + 0.15931422) * s - 0.327622764) * s * a + a;
+  if (ay > ax) r = 0.5 * std::numbers::pi - r;
+  if (x < 0.0) r = std::numbers::pi - r;
+  return y < 0.0 ? -r : r;
+}
 
 int brickIndex(int x, int y, int z) {
   constexpr int m = kBrickSide - 1;
@@ -51,7 +72,6 @@ struct BrickCache {
   std::vector<std::size_t> used;  // table entries set, for a cheap reset
   std::vector<std::unique_ptr<Brick>> pool;
   std::size_t pool_used = 0;
-  std::size_t filled = 0;  // bricks read from the map, for stats
 
   void reset() {
     for (std::size_t slot : used) table[slot] = -1;
@@ -70,123 +90,61 @@ GridViewGainStats& stats() {
   return s;
 }
 
-// atan2 within 1e-5 rad (a minimax polynomial on [0, 1] and octant symmetry); the view table's
-// margin covers the error.
-double fastAtan2(double y, double x) {
-  const double ax = std::abs(x), ay = std::abs(y);
-  const double mx = std::max(ax, ay), mn = std::min(ax, ay);
-  if (mx == 0.0) return 0.0;
-  const double a = mn / mx, s = a * a;
-  double r = ((-0.0464964749 * s + 0.15931422) * s - 0.327622764) * s * a + a;
-  if (ay > ax) r = 0.5 * std::numbers::pi - r;
-  if (x < 0.0) r = std::numbers::pi - r;
-  return y < 0.0 ? -r : r;
-}
-
-// Per thread: for the last yaw set evaluated with one view table, per table bin the yaws whose
-// cameras surely see the bin's directions (`sure`) and those that need the per-yaw test (`maybe`),
-// range aside. Planners call with the same quantized yaw set again and again.
-struct YawTable {
-  std::shared_ptr<const void> table;  // held, so its address cannot be reused while cached
-  std::vector<double> yaws;
-  std::vector<std::uint64_t> sure, maybe;
+// One camera at one yaw: the reference's frustum, and for a level camera the terms of the
+// closed-form column test.
+struct View {
+  walk::Frustum frustum;
+  std::uint32_t yaw = 0;
+  bool level = false;
+  double ox = 0, oy = 0, oz = 0;  // camera centre
+  double xx = 0, xy = 0;          // camera x axis, horizontal part
+  double zx = 0, zy = 0;          // optical axis, horizontal part
+  double yx = 0, yy = 0, yz = 0;  // camera y axis (yz < 0: image rows go down)
+  double fx = 0, fy = 0, cx = 0, cy = 0, width = 0, height = 0, range2 = 0;
+  // Level cameras: the image rows bound the height over the camera, wz, by
+  // c_z * k_lo + a * k_a < wz <= c_z * k_hi + a * k_a (a: the camera y axis's horizontal part . w).
+  double k_hi = 0, k_lo = 0, k_a = 0;
 };
 
-YawTable& yawTable() {
-  thread_local YawTable t;
-  return t;
-}
+struct Interval {
+  std::uint32_t yaw;
+  int k0, k1;  // local z indices, inclusive
+};
 
 }  // namespace
-
-// Directions from the body binned by azimuth (uniform) and sine of elevation, per band of distance
-// from the body: per camera, whether every direction of the bin lies inside its field of view
-// (sure) or some may (border), with the margin the camera's offset from the body needs from the
-// band's nearest distance on: a point at distance d is seen from the camera at most
-// asin(offset / d) away from its direction from the body. Voxels nearer than the first band, and
-// border bins, get the exact frustum test; the table only saves tests whose answer it knows.
-struct GridViewGain::ViewTable {
-  static constexpr int kAz = 360;  // 1 degree; quantized yaw sets of 4, 6, 8, 12 ... shift exactly
-  static constexpr int kEl = 128;
-  static constexpr int kBands = 3;
-  static constexpr double kBandStart[kBands] = {1.5, 3.0, 6.0};
-  static constexpr int kMaxCameras = 16;
-  std::vector<std::uint16_t> sure, border;  // [band][azimuth][elevation], camera bits
-
-  static std::size_t at(int band, int az, int el) {
-    return (std::size_t(band) * kAz + std::size_t(az)) * kEl + std::size_t(el);
-  }
-  static int band(double distance) { return distance < 3.0 ? 0 : distance < 6.0 ? 1 : 2; }
-
-  explicit ViewTable(const Rig& rig) {
-    const std::size_t n = std::size_t(kBands) * kAz * kEl;
-    sure.assign(n, 0);
-    border.assign(n, 0);
-    const double d_az = 2.0 * std::numbers::pi / kAz;
-    for (std::size_t c = 0; c < rig.cameras.size(); ++c) {
-      const Camera& camera = rig.cameras[c];
-      const CameraIntrinsics& k = camera.intrinsics;
-      // Inward normals of the four planes through the camera centre and the image edges (pixel
-      // edges 0 and width, 0 and height), in the body frame: n . direction >= 0 inside.
-      const Eigen::Matrix3d r = camera.body_T_camera.linear();
-      const Vec3 planes[4] = {(r * Vec3(k.fx, 0, k.cx)).normalized(),
-                              (r * Vec3(-k.fx, 0, k.width - k.cx)).normalized(),
-                              (r * Vec3(0, k.fy, k.cy)).normalized(),
-                              (r * Vec3(0, -k.fy, k.height - k.cy)).normalized()};
-      const double offset = camera.body_T_camera.translation().norm();
-      const std::uint16_t bit = std::uint16_t(1u << c);
-      for (int b = 0; b < kBands; ++b) {
-        const double margin = std::asin(std::min(1.0, offset / kBandStart[b])) + 1e-3;
-        for (int e = 0; e < kEl; ++e) {
-          const double s0 = -1.0 + 2.0 * e / kEl, s1 = -1.0 + 2.0 * (e + 1) / kEl;
-          const double el0 = std::asin(std::clamp(s0, -1.0, 1.0)),
-                       el1 = std::asin(std::clamp(s1, -1.0, 1.0));
-          const double el = 0.5 * (el0 + el1);
-          const double cos_max =
-              (el0 <= 0.0 && el1 >= 0.0) ? 1.0 : std::max(std::cos(el0), std::cos(el1));
-          // Angular radius of the bin around its centre direction, plus the margin.
-          const double radius = 0.5 * (el1 - el0) + 0.5 * d_az * cos_max + margin;
-          const double t = radius >= 0.5 * std::numbers::pi ? 2.0 : std::sin(radius);
-          for (int a = 0; a < kAz; ++a) {
-            const double az = -std::numbers::pi + (a + 0.5) * d_az;
-            const Vec3 d(std::cos(el) * std::cos(az), std::cos(el) * std::sin(az), std::sin(el));
-            bool inside = true, outside = false;
-            for (const Vec3& p : planes) {
-              const double dot = p.dot(d);
-              inside = inside && dot >= t;
-              outside = outside || dot <= -t;
-            }
-            if (inside)
-              sure[at(b, a, e)] |= bit;
-            else if (!outside)
-              border[at(b, a, e)] |= bit;
-          }
-        }
-      }
-    }
-  }
-};
 
 struct GridViewGain::Scratch {
   int nx = 0, ny = 0, nz = 0;
   VoxelKey lo;
-  std::vector<std::uint8_t> occupied;  // per local cell
-  std::vector<std::uint8_t> flags;     // kAny | kAll
-  std::vector<float> fraction;         // share of free monotone paths
-  std::vector<VoxelKey> keys;          // voxels visible for some yaw
-  std::vector<std::uint64_t> masks;    // the yaws (bits) that see them
-  std::vector<float> values;           // and their gain values
-  std::vector<float*> vis_slot;        // and where those are cached (null: not cached)
-  // Candidates: voxels in range and workspace not surely hidden, by local coordinates.
-  std::vector<std::array<std::uint16_t, 3>> cand_xyz;
-  std::vector<std::uint8_t> cand_sure;  // surely visible (no ray needed)
-  std::vector<VoxelKey> cand_key;
-  std::vector<float*> cand_slot;  // cached gain value (null: not cached)
-  std::vector<float> cand_value;
+  std::vector<std::uint8_t> occupied;   // per local cell (filled for the cells in reach)
+  std::vector<std::uint8_t> eff_flags;  // kAny | kAll as a successor sees them (0 if occupied)
+  std::vector<float> eff_fraction;      // share of free paths as a successor sees it
+  std::vector<float> vis_value;         // gain when visible, 0 when not, NaN while pending
+  std::vector<std::uint8_t> vis;        // visible
+  struct Column {
+    std::size_t base;  // cell index of z = 0
+    int x, y;
+    std::uint32_t iv0, iv1;  // its intervals in `intervals`
+  };
+  std::vector<Column> columns;  // with some interval, in pass order
+  std::vector<Interval> intervals;
+  std::vector<Interval> column_views;  // one column's per-view intervals, before merging
+  std::vector<View> views;
+  std::vector<std::uint64_t> gate;  // per azimuth bin, the views that may see it
+  std::vector<float> own_fraction;
+  std::vector<double> prefix;  // one column's running sums
+  std::vector<std::uint8_t> own_flags, need;
+  std::vector<Brick*> column_bricks;
+  std::vector<float> neutral_fraction;
+  std::vector<std::uint8_t> neutral_flags;
+  // Voxels visible but not valued yet: cell index, key, cache slot.
+  std::vector<std::size_t> pending;
+  std::vector<VoxelKey> pending_key;
+  std::vector<float*> pending_slot;
   std::vector<float> p, probs, out;
   std::vector<std::uint8_t> observed;
-  std::vector<std::size_t> pending;
   std::vector<float> inverse;  // 1 / n
+  float weight = 1.0f;
 };
 
 GridViewGain::GridViewGain(const SemanticMap& map, const Rig& rig, const GainFunction& gain,
@@ -208,30 +166,6 @@ GridViewGain::GridViewGain(const SemanticMap& map, const Rig& rig, const GainFun
                                 std::to_string(visibility.stride));
   static std::atomic<std::uint64_t> next_id{1};
   id_ = next_id++;
-  bool pinholes = rig.cameras.size() <= std::size_t(ViewTable::kMaxCameras);
-  for (const Camera& c : rig.cameras)
-    pinholes = pinholes && c.intrinsics.fx > 0.0 && c.intrinsics.fy > 0.0 &&
-               c.intrinsics.width > 0 && c.intrinsics.height > 0;
-  if (pinholes) table_ = sharedViewTable(rig);
-}
-
-// Evaluators of the same rig share one table (building it takes milliseconds).
-std::shared_ptr<const GridViewGain::ViewTable> GridViewGain::sharedViewTable(const Rig& rig) {
-  std::vector<double> signature;
-  for (const Camera& c : rig.cameras) {
-    const CameraIntrinsics& k = c.intrinsics;
-    signature.insert(signature.end(), {k.fx, k.fy, k.cx, k.cy, double(k.width), double(k.height)});
-    signature.insert(signature.end(), c.body_T_camera.matrix().data(),
-                     c.body_T_camera.matrix().data() + 16);
-  }
-  static std::mutex mutex;
-  static std::vector<std::pair<std::vector<double>, std::shared_ptr<const ViewTable>>> tables;
-  std::lock_guard<std::mutex> lock(mutex);
-  for (const auto& [sig, table] : tables)
-    if (sig == signature) return table;
-  if (tables.size() >= 16) tables.erase(tables.begin());
-  tables.emplace_back(signature, std::make_shared<const ViewTable>(rig));
-  return tables.back().second;
 }
 
 GridViewGain::~GridViewGain() = default;
@@ -249,12 +183,12 @@ void GridViewGain::collect(const Vec3& position, std::span<const double> yaws,
                            const ViewGainOptions& options, bool skip_zero, Scratch& s) const {
   GridViewGainStats& st = stats();
   st = {};
-  s.keys.clear();
-  s.masks.clear();
-  s.values.clear();
-  s.vis_slot.clear();
-  s.cand_xyz.clear();
-  s.cand_sure.clear();
+  s.columns.clear();
+  s.intervals.clear();
+  s.pending.clear();
+  s.pending_key.clear();
+  s.pending_slot.clear();
+  s.weight = float(visibility_.stride * visibility_.stride * visibility_.stride);
   const KeyCoder& coder = map_.coder();
   const double res = coder.resolution();
 
@@ -279,6 +213,17 @@ void GridViewGain::collect(const Vec3& position, std::span<const double> yaws,
     cache.owner = id_;
     cache.revision = map_.revision();
   }
+  // Occupied exactly when the map's state() says so: observed with log-odds at or above the
+  // threshold. Never-observed voxels read log-odds 0, below any threshold above one half; values
+  // near the threshold ask state() (the map rounds its threshold its own way).
+  const float occupied_lo = float(logOdds(double(map_.config().occupied_threshold)));
+  const bool by_log_odds = occupied_lo > 1e-3f;
+  auto occupiedAt = [&](const VoxelKey& k) {
+    if (!by_log_odds) return map_.state(k).occupancy == Occupancy::kOccupied;
+    const float l = map_.occupancyLogOdds(k);
+    if (std::abs(l - occupied_lo) > 1e-4f) return l > occupied_lo;
+    return map_.state(k).occupancy == Occupancy::kOccupied;
+  };
   // The brick holding key (x, y, z), read from the map if new; null outside the table.
   auto brickAt = [&](int x, int y, int z) -> Brick* {
     if (cache.table.empty()) return nullptr;
@@ -296,7 +241,7 @@ void GridViewGain::collect(const Vec3& position, std::span<const double> yaws,
       for (int v = 0; v < kBrickVoxels; ++v) {
         const VoxelKey k{{std::uint16_t(x0 + (v & 7)), std::uint16_t(y0 + ((v >> 3) & 7)),
                           std::uint16_t(z0 + (v >> 6))}};
-        brick.occupied[std::size_t(v)] = map_.state(k).occupancy == Occupancy::kOccupied;
+        brick.occupied[std::size_t(v)] = occupiedAt(k);
       }
       brick.value.fill(std::numeric_limits<float>::quiet_NaN());
       index = std::int32_t(cache.pool_used++);
@@ -308,37 +253,80 @@ void GridViewGain::collect(const Vec3& position, std::span<const double> yaws,
   auto occupiedKey = [&](const VoxelKey& k) {
     if (Brick* b = brickAt(k.k[0], k.k[1], k.k[2]))
       return b->occupied[std::size_t(brickIndex(k.k[0], k.k[1], k.k[2]))] != 0;
-    return map_.state(k).occupancy == Occupancy::kOccupied;
+    return occupiedAt(k);
   };
 
-  // Per (yaw, camera): the frustum, its optical axis and a cone around it for a cheap reject.
+  // One view per (yaw, camera).
   const std::size_t n_cams = rig_.cameras.size();
-  std::vector<walk::Frustum> frusta;
-  std::vector<Vec3> axes;
-  std::vector<double> cones;
-  // Cos of the widest angle between a camera's optical axis and a frustum corner, loosened for
-  // points seen from the body position instead of the camera (the cone is used beyond 1 m only).
-  for (const Camera& camera : rig_.cameras) {
-    const CameraIntrinsics& k = camera.intrinsics;
-    const double tx = std::max(k.cx, k.width - k.cx) / k.fx,
-                 ty = std::max(k.cy, k.height - k.cy) / k.fy;
-    const double half = std::atan(std::sqrt(tx * tx + ty * ty));
-    const double slack = std::asin(std::min(1.0, camera.body_T_camera.translation().norm()));
-    cones.push_back(std::cos(std::min(std::numbers::pi, half + slack + 0.01)));
-  }
+  s.views.clear();
   double reach = 0.0;
   for (std::size_t y = 0; y < yaws.size(); ++y) {
     const Transform world_T_body = Pose{position, yaws[y]}.transform();
     for (const Camera& camera : rig_.cameras) {
       const Transform world_T_camera = world_T_body * camera.body_T_camera;
       const double range = rangeFor(camera, options);
+      const CameraIntrinsics& k = camera.intrinsics;
       // A camera with no range keeps its slot and sees nothing.
-      frusta.emplace_back(world_T_camera, camera.intrinsics, range);
-      axes.push_back(world_T_camera.linear().col(2));
-      reach = std::max(reach, range + (world_T_camera.translation() - position).norm());
+      View v{walk::Frustum(world_T_camera, k, range)};
+      v.yaw = std::uint32_t(y);
+      const Eigen::Matrix3d r = world_T_camera.linear();
+      const Vec3 o = world_T_camera.translation();
+      v.ox = o.x();
+      v.oy = o.y();
+      v.oz = o.z();
+      v.xx = r(0, 0);
+      v.xy = r(1, 0);
+      v.yx = r(0, 1);
+      v.yy = r(1, 1);
+      v.yz = r(2, 1);
+      v.zx = r(0, 2);
+      v.zy = r(1, 2);
+      v.level = std::abs(r(2, 0)) < 1e-12 && std::abs(r(2, 2)) < 1e-12 && r(2, 1) < -0.5 &&
+                k.fx > 0.0 && k.fy > 0.0;
+      v.fx = k.fx;
+      v.fy = k.fy;
+      v.cx = k.cx;
+      v.cy = k.cy;
+      v.width = k.width;
+      v.height = k.height;
+      v.range2 = range * range;
+      if (v.level) {
+        v.k_hi = -v.cy / (v.fy * v.yz);
+        v.k_lo = (v.height - v.cy) / (v.fy * v.yz);
+        v.k_a = -1.0 / v.yz;
+      }
+      s.views.push_back(v);
+      reach = std::max(reach, range + (o - position).norm());
     }
   }
-  if (!(reach > 0.0) || yaws.empty()) return;
+  if (!(reach > 0.0) || yaws.empty() || n_cams == 0) return;
+  // Azimuth gate: per bin of azimuth from the body, the views whose horizontal wedge may hold a
+  // column at least kGateRadius away (widened by the camera's offset from the body and a bin).
+  const bool gated = s.views.size() <= 64;
+  s.gate.assign(kGateBins, 0);
+  if (gated) {
+    const double bin = 2.0 * std::numbers::pi / kGateBins;
+    for (std::size_t i = 0; i < s.views.size(); ++i) {
+      const View& v = s.views[i];
+      const std::uint64_t bit = std::uint64_t(1) << i;
+      const double off = std::hypot(v.ox - position.x(), v.oy - position.y());
+      const double half_l = std::atan(v.cx / v.fx), half_r = std::atan((v.width - v.cx) / v.fx);
+      if (!v.level || off >= kGateRadius || half_l + half_r >= std::numbers::pi - 0.1) {
+        for (auto& m : s.gate) m |= bit;
+        continue;
+      }
+      // Camera x points right: the image's left edge lies counter-clockwise of the axis.
+      const double axis = std::atan2(v.zy, v.zx);
+      const double margin = std::asin(off / kGateRadius) + bin + 1e-3;
+      const double from = axis - half_r - margin, to = axis + half_l + margin;
+      const int b0 = int(std::floor((from + std::numbers::pi) / bin));
+      const int b1 = int(std::floor((to + std::numbers::pi) / bin));
+      for (int b = b0; b <= b1; ++b)
+        s.gate[std::size_t(((b % kGateBins) + kGateBins) % kGateBins)] |= bit;
+    }
+  }
+  const std::uint64_t all_views =
+      s.views.size() >= 64 ? ~std::uint64_t(0) : (std::uint64_t(1) << s.views.size()) - 1;
   // The local grid covers the reachable voxels inside the workspace grown by one voxel (lines to
   // centres in the workspace cross voxels at most half a voxel outside it).
   const Vec3 grow = Vec3::Constant(res);
@@ -352,27 +340,21 @@ void GridViewGain::collect(const Vec3& position, std::span<const double> yaws,
   s.nz = hi.k[2] - s.lo.k[2] + 1;
   const int n[3] = {s.nx, s.ny, s.nz};
   const std::size_t cells = std::size_t(s.nx) * s.ny * s.nz;
-  s.occupied.resize(cells);
-  s.flags.resize(cells);
-  s.fraction.resize(cells);
-  for (int x = 0; x < s.nx; ++x)
-    for (int y = 0; y < s.ny; ++y) {
-      const int kx = s.lo.k[0] + x, ky = s.lo.k[1] + y;
-      std::uint8_t* row = s.occupied.data() + (std::size_t(x) * s.ny + y) * s.nz;
-      for (int z = 0; z < s.nz;) {
-        const int kz = s.lo.k[2] + z;
-        const int run = std::min(s.nz - z, kBrickSide - (kz & (kBrickSide - 1)));
-        if (Brick* b = brickAt(kx, ky, kz)) {
-          for (int r = 0; r < run; ++r)
-            row[z + r] = b->occupied[std::size_t(brickIndex(kx, ky, kz + r))];
-        } else {
-          for (int r = 0; r < run; ++r)
-            row[z + r] = occupiedKey(
-                VoxelKey{{std::uint16_t(kx), std::uint16_t(ky), std::uint16_t(kz + r)}});
-        }
-        z += run;
-      }
-    }
+  if (s.occupied.size() < cells) {
+    // Always finite: a weight-0 term reads them.
+    s.occupied.resize(cells, 0);
+    s.eff_flags.resize(cells, 0);
+    s.eff_fraction.resize(cells, 0.0f);
+    s.vis_value.resize(cells, 0.0f);
+    s.vis.resize(cells, 0);
+  }
+  const std::size_t nzs = std::size_t(s.nz);
+  s.own_fraction.assign(nzs, 0.0f);
+  s.own_flags.assign(nzs, 0);
+  s.need.assign(nzs, 0);
+  s.prefix.resize(nzs + 1);
+  s.neutral_fraction.assign(nzs, 0.0f);
+  s.neutral_flags.assign(nzs, kAll);
 
   // Per axis: voxel centres relative to the position, whether they are inside the workspace,
   // and the walk order outward from the origin's voxel.
@@ -400,13 +382,20 @@ void GridViewGain::collect(const Vec3& position, std::span<const double> yaws,
     for (int i = start; i < n[a]; ++i) order[a].push_back(i);
     for (int i = start - 1; i >= 0; --i) order[a].push_back(i);
   }
+  const int oz = std::clamp(o[2], 0, s.nz - 1);
   const int total = n[0] + n[1] + n[2];
   if (int(s.inverse.size()) < total + 1) {
     s.inverse.resize(std::size_t(total) + 1);
     for (int i = 1; i <= total; ++i) s.inverse[std::size_t(i)] = 1.0f / float(i);
   }
   const double reach2 = reach * reach;
+  // The pass covers a slightly larger ball than the candidates: every voxel a candidate's lattice
+  // paths or exact ray cross lies in it.
+  const double pass2 = (reach + res) * (reach + res);
   const std::size_t sx = std::size_t(s.ny) * s.nz, sy = std::size_t(s.nz);
+  const double* zc = abs_centre[2].data();
+  const double inv_res = 1.0 / res;
+  const double* rz = rel[2].data();
 
   auto lineFree = [&](const Vec3& centre, const VoxelKey& target) {
     ++st.rays;
@@ -431,252 +420,271 @@ void GridViewGain::collect(const Vec3& position, std::span<const double> yaws,
     return !blocked;
   };
 
-  // Per yaw: the view table's azimuth shift (whole bins, or between two bins), per camera: the
-  // distances within which a voxel is surely in range, beyond which surely not.
-  const ViewTable* table = rig_.cameras.size() <= 32 ? table_.get() : nullptr;
-  const double az_scale = ViewTable::kAz / (2.0 * std::numbers::pi);
-  std::vector<int> shift(yaws.size());
-  std::vector<std::uint8_t> split(yaws.size());
-  for (std::size_t q = 0; q < yaws.size(); ++q) {
-    const double t = -yaws[q] * az_scale;
-    const double whole = std::round(t);
-    split[q] = std::abs(t - whole) > 1e-6;
-    int k = split[q] ? int(std::floor(t)) : int(whole);
-    k %= ViewTable::kAz;
-    shift[q] = k < 0 ? k + ViewTable::kAz : k;
-  }
-  std::vector<double> range_sure(n_cams), range_out(n_cams);
-  for (std::size_t c = 0; c < n_cams; ++c) {
-    const double range = rangeFor(rig_.cameras[c], options);
-    const double offset = rig_.cameras[c].body_T_camera.translation().norm();
-    range_sure[c] = range - offset;
-    range_out[c] = range + offset;
-  }
-  // The exact frustum test of the reference for yaw q and the cameras in `cams`, with the cone
-  // around the optical axis as a cheap reject first.
-  Vec3 centre, w;
-  double w_norm = 0.0;
-  auto exact = [&](std::size_t q, std::uint32_t cams) {
-    for (; cams; cams &= cams - 1) {
-      const std::size_t c = std::size_t(std::countr_zero(cams));
-      const std::size_t pc = q * n_cams + c;
-      if (w_norm > 1.0 && w.dot(axes[pc]) < cones[c] * w_norm) continue;
-      if (frusta[pc].contains(centre)) return true;
-    }
-    return false;
-  };
-
   const bool by_hidden = visibility_.hidden > 0.0f, by_visible = visibility_.visible < 1.0f;
+  const int brick_z0 = s.lo.k[2] >> kBrickShift;
+  s.column_bricks.assign(std::size_t((hi.k[2] >> kBrickShift) - brick_z0 + 1), nullptr);
+
   for (int x : order[0]) {
     const int dx = std::abs(x - o[0]);
-    const std::ptrdiff_t px = x > o[0] ? -std::ptrdiff_t(sx) : std::ptrdiff_t(sx);
+    const double rx2 = rel[0][std::size_t(x)] * rel[0][std::size_t(x)];
+    if (rx2 > pass2) continue;
     for (int y : order[1]) {
       const int dy = std::abs(y - o[1]);
-      const std::ptrdiff_t py = y > o[1] ? -std::ptrdiff_t(sy) : std::ptrdiff_t(sy);
-      const std::size_t row = std::size_t(x) * sx + std::size_t(y) * sy;
-      const double rxy = rel[0][std::size_t(x)] * rel[0][std::size_t(x)] +
-                         rel[1][std::size_t(y)] * rel[1][std::size_t(y)];
-      const bool ws_xy = in_ws[0][std::size_t(x)] && in_ws[1][std::size_t(y)];
-      for (int z : order[2]) {
-        const int dz = std::abs(z - o[2]);
-        const std::size_t i = row + std::size_t(z);
-        // Dynamic programming step: the line to this voxel enters it from the neighbour one step
-        // closer to the origin along some axis with a non-zero offset.
-        const int sum = dx + dy + dz;
-        if (sum == 0 || !origin_inside) {
-          s.flags[i] = kAny | kAll;
-          s.fraction[i] = 1.0f;
+      const double rxy = rx2 + rel[1][std::size_t(y)] * rel[1][std::size_t(y)];
+      if (rxy > pass2) continue;
+      const std::size_t base = std::size_t(x) * sx + std::size_t(y) * sy;
+      // The pass's z range in this column: outward from the origin's level while inside the ball.
+      int zl = oz, zh = oz;
+      if (!origin_inside) {  // no pass: every candidate gets a ray
+        zl = 0;
+        zh = s.nz - 1;
+        while (zl <= zh && rxy + rz[zl] * rz[zl] > pass2) ++zl;
+        while (zh >= zl && rxy + rz[zh] * rz[zh] > pass2) --zh;
+        if (zl > zh) continue;
+      } else {
+        if (rxy + rz[oz] * rz[oz] > pass2) continue;
+        while (zh + 1 < s.nz && rxy + rz[zh + 1] * rz[zh + 1] <= pass2) ++zh;
+        while (zl > 0 && rxy + rz[zl - 1] * rz[zl - 1] <= pass2) --zl;
+      }
+
+      // Occupancy of the column from the bricks.
+      const int kx = s.lo.k[0] + x, ky = s.lo.k[1] + y;
+      std::uint8_t* occ = s.occupied.data() + base;
+      for (int z = zl; z <= zh;) {
+        const int kz = s.lo.k[2] + z;
+        const int run = std::min(zh + 1 - z, kBrickSide - (kz & (kBrickSide - 1)));
+        Brick* b = brickAt(kx, ky, kz);
+        s.column_bricks[std::size_t((kz >> kBrickShift) - brick_z0)] = b;
+        if (b) {
+          const std::uint8_t* src = b->occupied.data() + brickIndex(kx, ky, kz);
+          for (int r = 0; r < run; ++r) occ[z + r] = src[r * kBrickSide * kBrickSide];
         } else {
-          float f = 0.0f;
-          std::uint8_t any = 0, all = kAll;
-          // The neighbour one step back toward the viewpoint along an axis, weighted by how far
-          // the voxel lies from the viewpoint along that axis.
-          const auto from = [&](int weight, std::size_t j) {
-            if (s.occupied[j]) {
-              all = 0;
-              return;
-            }
-            f += float(weight) * s.fraction[j];
-            any |= s.flags[j];
-            all &= s.flags[j];
-          };
-          if (dx) from(dx, std::size_t(std::ptrdiff_t(i) + px));
-          if (dy) from(dy, std::size_t(std::ptrdiff_t(i) + py));
-          if (dz) from(dz, z > o[2] ? i - 1 : i + 1);
-          s.fraction[i] = f * s.inverse[std::size_t(sum)];
-          s.flags[i] = std::uint8_t((any & kAny) | (all & kAll));
+          for (int r = 0; r < run; ++r)
+            occ[z + r] = occupiedKey(
+                VoxelKey{{std::uint16_t(kx), std::uint16_t(ky), std::uint16_t(kz + r)}});
         }
-
-        // Candidates: in range, in the workspace and not surely hidden.
-        if (!ws_xy || !in_ws[2][std::size_t(z)]) continue;
-        const double rz = rel[2][std::size_t(z)];
-        if (rxy + rz * rz > reach2) continue;
-        ++st.cells;
-        const std::uint8_t fl = s.flags[i];
-        std::uint8_t sure = 0;
-        if (origin_inside) {
-          if (!(fl & kAny)) continue;  // every path blocked: the line is too
-          const float f = s.fraction[i];
-          if (!(fl & kAll) && by_hidden && f <= visibility_.hidden) continue;
-          sure = (fl & kAll) || (by_visible && f >= visibility_.visible);
-        }
-        s.cand_xyz.push_back({std::uint16_t(x), std::uint16_t(y), std::uint16_t(z)});
-        s.cand_sure.push_back(sure);
+        z += run;
       }
-    }
-  }
 
-  // Keys and cached gain values of the candidates (NaN: not valued yet at this map revision).
-  const std::size_t n_cand = s.cand_xyz.size();
-  s.cand_key.resize(n_cand);
-  s.cand_slot.resize(n_cand);
-  s.cand_value.resize(n_cand);
-  for (std::size_t c = 0; c < n_cand; ++c) {
-    const auto& l = s.cand_xyz[c];
-    const VoxelKey key{{std::uint16_t(s.lo.k[0] + l[0]), std::uint16_t(s.lo.k[1] + l[1]),
-                        std::uint16_t(s.lo.k[2] + l[2])}};
-    s.cand_key[c] = key;
-    Brick* b = brickAt(key.k[0], key.k[1], key.k[2]);
-    float* slot = b ? &b->value[std::size_t(brickIndex(key.k[0], key.k[1], key.k[2]))] : nullptr;
-    s.cand_slot[c] = slot;
-    s.cand_value[c] = slot ? *slot : std::numeric_limits<float>::quiet_NaN();
-  }
-
-  // The yaw table for this yaw set, (re)built when the set changes.
-  const std::uint64_t all_yaws =
-      yaws.size() >= 64 ? ~std::uint64_t(0) : (std::uint64_t(1) << yaws.size()) - 1;
-  const YawTable* yaw_table = nullptr;
-  if (table && yaws.size() >= 4) {
-    YawTable& t = yawTable();
-    if (t.table.get() != table ||
-        !std::equal(t.yaws.begin(), t.yaws.end(), yaws.begin(), yaws.end())) {
-      t.table = table_;
-      t.yaws.assign(yaws.begin(), yaws.end());
-      t.sure.assign(table->sure.size(), 0);
-      t.maybe.assign(table->sure.size(), 0);
-      for (int b = 0; b < ViewTable::kBands; ++b)
-        for (int az = 0; az < ViewTable::kAz; ++az)
-          for (int el = 0; el < ViewTable::kEl; ++el) {
-            const std::size_t row = ViewTable::at(b, 0, el);
-            const std::size_t bin = ViewTable::at(b, az, el);
-            for (std::size_t q = 0; q < yaws.size(); ++q) {
-              int j = az + shift[q];
-              if (j >= ViewTable::kAz) j -= ViewTable::kAz;
-              std::uint32_t in = table->sure[row + std::size_t(j) * ViewTable::kEl];
-              std::uint32_t maybe = table->border[row + std::size_t(j) * ViewTable::kEl];
-              if (split[q]) {
-                const std::size_t j1 = std::size_t(j + 1 == ViewTable::kAz ? 0 : j + 1);
-                const std::uint32_t in1 = table->sure[row + j1 * ViewTable::kEl];
-                maybe = (maybe | table->border[row + j1 * ViewTable::kEl] | in | in1) & ~(in & in1);
-                in &= in1;
-              }
-              if (in)
-                t.sure[bin] |= std::uint64_t(1) << q;
-              else if (maybe)
-                t.maybe[bin] |= std::uint64_t(1) << q;
+      // Dynamic programming step: the line to a voxel enters it from the neighbour one step closer
+      // to the origin along some axis with a non-zero offset, weighted by how far the voxel lies
+      // from the origin along that axis. An occupied neighbour passes on nothing.
+      float* ef = s.eff_fraction.data() + base;
+      std::uint8_t* efl = s.eff_flags.data() + base;
+      const float* xf = s.neutral_fraction.data();
+      const std::uint8_t* xfl = s.neutral_flags.data();
+      const float* yf = xf;
+      const std::uint8_t* yfl = xfl;
+      if (dx) {
+        const std::size_t b = x > o[0] ? base - sx : base + sx;
+        xf = s.eff_fraction.data() + b;
+        xfl = s.eff_flags.data() + b;
+      }
+      if (dy) {
+        const std::size_t b = y > o[1] ? base - sy : base + sy;
+        yf = s.eff_fraction.data() + b;
+        yfl = s.eff_flags.data() + b;
+      }
+      const float wx = float(dx), wy = float(dy);
+      float* own_f = s.own_fraction.data();
+      std::uint8_t* own_fl = s.own_flags.data();
+      if (!origin_inside) {
+        for (int z = zl; z <= zh; ++z) {
+          own_f[z] = 1.0f;
+          own_fl[z] = kAny | kAll;
+        }
+      } else {
+        // Upward from the origin's level (that voxel first), then downward from it.
+        for (int dir = 0; dir < 2; ++dir) {
+          float pf = dir ? ef[oz] : 0.0f;
+          std::uint8_t pfl = dir ? efl[oz] : kAll;
+          const int z_step = dir ? -1 : 1, z_end = dir ? zl - 1 : zh + 1;
+          for (int z = dir ? oz - 1 : oz; z != z_end; z += z_step) {
+            const int dz = dir ? oz - z : z - oz;
+            const int sum = dx + dy + dz;
+            float f;
+            std::uint8_t fl;
+            if (sum == 0) {
+              f = 1.0f;
+              fl = kAny | kAll;
+            } else {
+              f = (wx * xf[z] + wy * yf[z] + float(dz) * pf) * s.inverse[std::size_t(sum)];
+              fl = std::uint8_t(((xfl[z] | yfl[z] | pfl) & kAny) | (xfl[z] & yfl[z] & pfl & kAll));
             }
+            own_f[z] = f;
+            own_fl[z] = fl;
+            const bool o_z = occ[z] != 0;
+            pf = o_z ? 0.0f : f;
+            pfl = o_z ? std::uint8_t(0) : fl;
+            ef[z] = pf;
+            efl[z] = pfl;
           }
-    }
-    yaw_table = &t;
-  }
-
-  const float weight = float(visibility_.stride * visibility_.stride * visibility_.stride);
-  // Which yaws see each candidate worth something, and is it visible?
-  for (std::size_t c = 0; c < n_cand; ++c) {
-    if (skip_zero && s.cand_value[c] == 0.0f) continue;  // known to add nothing
-    const auto& l = s.cand_xyz[c];
-    w = Vec3(rel[0][l[0]], rel[1][l[1]], rel[2][l[2]]);
-    centre = Vec3(abs_centre[0][l[0]], abs_centre[1][l[1]], abs_centre[2][l[2]]);
-    w_norm = w.norm();
-    std::uint64_t mask = 0;
-    if (table && w_norm >= ViewTable::kBandStart[0]) {
-      const int az = std::min(ViewTable::kAz - 1,
-                              int((fastAtan2(w.y(), w.x()) + std::numbers::pi) * az_scale));
-      const int el =
-          std::clamp(int((w.z() / w_norm + 1.0) * (0.5 * ViewTable::kEl)), 0, ViewTable::kEl - 1);
-      std::uint32_t out = 0, range_border = 0;
-      for (std::size_t k = 0; k < n_cams; ++k) {
-        if (w_norm > range_out[k])
-          out |= 1u << k;
-        else if (w_norm > range_sure[k])
-          range_border |= 1u << k;
-      }
-      const std::size_t row = ViewTable::at(ViewTable::band(w_norm), 0, el);
-      const std::uint16_t* sure_row = table->sure.data() + row;
-      const std::uint16_t* border_row = table->border.data() + row;
-      std::uint64_t todo = all_yaws;
-      if (yaw_table && !(out | range_border)) {
-        const std::size_t bin = row + std::size_t(az) * ViewTable::kEl;
-        mask = yaw_table->sure[bin];
-        todo = yaw_table->maybe[bin];
-      }
-      for (; todo; todo &= todo - 1) {
-        const std::size_t q = std::size_t(std::countr_zero(todo));
-        int j = az + shift[q];
-        if (j >= ViewTable::kAz) j -= ViewTable::kAz;
-        std::uint32_t in = sure_row[std::size_t(j) * ViewTable::kEl];
-        std::uint32_t maybe = border_row[std::size_t(j) * ViewTable::kEl];
-        if (split[q]) {
-          const std::size_t j1 = std::size_t(j + 1 == ViewTable::kAz ? 0 : j + 1);
-          const std::uint32_t in1 = sure_row[j1 * ViewTable::kEl];
-          maybe = (maybe | border_row[j1 * ViewTable::kEl] | in | in1) & ~(in & in1);
-          in &= in1;
         }
-        // Directions surely in view whose range alone is in doubt need only the range test.
-        std::uint32_t range_only = in & range_border & ~out;
-        maybe &= ~out;
-        in &= ~(out | range_border);
-        bool seen = in != 0;
-        for (; !seen && range_only; range_only &= range_only - 1) {
-          const std::size_t pc = q * n_cams + std::size_t(std::countr_zero(range_only));
-          seen = (centre - frusta[pc].origin).squaredNorm() <= frusta[pc].range2;
-        }
-        if (seen || exact(q, maybe)) mask |= std::uint64_t(1) << q;
       }
-    } else {
-      const std::uint32_t all = n_cams >= 32 ? ~0u : (1u << n_cams) - 1u;
-      for (std::size_t q = 0; q < yaws.size(); ++q)
-        if (exact(q, all)) mask |= std::uint64_t(1) << q;
-    }
-    if (!mask) continue;
-    ++st.in_view;
-    if (!s.cand_sure[c] && !lineFree(centre, s.cand_key[c])) continue;
-    s.keys.push_back(s.cand_key[c]);
-    s.masks.push_back(mask);
-    s.values.push_back(s.cand_value[c]);
-    s.vis_slot.push_back(s.cand_slot[c]);
-  }
-  st.visible = s.keys.size();
 
-  // Values of the visible voxels not valued yet, in one batch, then cached.
-  s.pending.clear();
-  for (std::size_t i = 0; i < s.keys.size(); ++i)
-    if (std::isnan(s.values[i])) s.pending.push_back(i);
-  if (!s.pending.empty()) {
-    const bool semantics = gain_.needsClassProbabilities();
-    const std::size_t k_n = std::size_t(map_.numClasses());
-    const std::size_t n_p = s.pending.size();
-    s.p.resize(n_p);
-    s.observed.resize(n_p);
-    s.probs.resize(semantics ? n_p * k_n : 0);
-    for (std::size_t j = 0; j < n_p; ++j) {
-      const VoxelKey& key = s.keys[s.pending[j]];
-      const VoxelState vs = map_.state(key);
-      s.p[j] = vs.p_occupied;
-      s.observed[j] = vs.observed ? 1 : 0;
-      if (semantics) map_.classProbabilities(key, std::span<float>(s.probs.data() + j * k_n, k_n));
+      // Candidates: in range and in the workspace.
+      if (!in_ws[0][std::size_t(x)] || !in_ws[1][std::size_t(y)]) continue;
+      int cl = zl, ch = zh;
+      while (cl <= ch && !(rxy + rz[cl] * rz[cl] <= reach2 && zc[cl] >= workspace_.min[2])) ++cl;
+      while (ch >= cl && !(rxy + rz[ch] * rz[ch] <= reach2 && zc[ch] <= workspace_.max[2])) --ch;
+      if (cl > ch) continue;
+      for (int z = cl; z <= ch; ++z) st.cells += in_ws[2][std::size_t(z)];
+
+      // Per view, the interval of candidates in its frustum.
+      const double cxw = abs_centre[0][std::size_t(x)], cyw = abs_centre[1][std::size_t(y)];
+      s.column_views.clear();
+      auto exactAt = [&](const View& v, int z) {
+        return v.frustum.contains(Vec3(cxw, cyw, zc[z]));
+      };
+      auto scan = [&](const View& v) {
+        int a = cl;
+        while (a <= ch && !exactAt(v, a)) ++a;
+        if (a > ch) return;
+        int b = ch;
+        while (b > a && !exactAt(v, b)) --b;
+        s.column_views.push_back({v.yaw, a, b});
+      };
+      std::uint64_t mask = all_views;
+      if (gated && rxy >= kGateRadius * kGateRadius) {
+        const double az = fastAtan2(rel[1][std::size_t(y)], rel[0][std::size_t(x)]);
+        const int b = int((az + std::numbers::pi) * (kGateBins / (2.0 * std::numbers::pi)));
+        mask = s.gate[std::size_t(std::clamp(b, 0, kGateBins - 1))];
+      }
+      for (std::size_t vi = 0; vi < s.views.size(); ++vi) {
+        if (vi < 64 && !((mask >> vi) & 1u)) continue;
+        const View& v = s.views[vi];
+        if (!(v.range2 > 0.0)) continue;
+        if (!v.level) {
+          scan(v);
+          continue;
+        }
+        const double wxv = cxw - v.ox, wyv = cyw - v.oy;
+        const double h2 = wxv * wxv + wyv * wyv;
+        if (h2 > v.range2 + 1e-6) continue;
+        const double c_x = v.xx * wxv + v.xy * wyv, c_z = v.zx * wxv + v.zy * wyv;
+        const double mag = (std::abs(c_x) + std::abs(c_z)) * (v.fx + v.cx + v.width) + 1e-12;
+        if (c_z < -kSideEps * mag) continue;
+        const double left = v.fx * c_x + v.cx * c_z, right = v.fx * c_x + (v.cx - v.width) * c_z;
+        if (left < -kSideEps * mag || right > kSideEps * mag) continue;
+        if (c_z <= kSideEps * mag || left <= kSideEps * mag || right >= -kSideEps * mag) {
+          scan(v);  // on a side plane: the reference's test per voxel
+          continue;
+        }
+        // Image rows: 0 <= fy * c_y / c_z + cy < height, c_y = a + yz * wz, yz < 0.
+        const double a_y = v.yx * wxv + v.yy * wyv;
+        const double hi_v = c_z * v.k_hi + a_y * v.k_a;
+        const double lo_v = c_z * v.k_lo + a_y * v.k_a;
+        const double rr = std::sqrt(std::max(0.0, v.range2 - h2));
+        const double lo_w = std::max(lo_v, -rr), hi_w = std::min(hi_v, rr);
+        if (lo_w > hi_w + kBoundEps) continue;
+        // First and last candidate with lo_w < wz <= hi_w, boundary centres by the exact test.
+        int a = std::clamp(int(std::ceil((lo_w + v.oz - zc[0]) * inv_res)) - 1, cl, ch + 1);
+        while (a <= ch && zc[a] - v.oz <= lo_w - kBoundEps) ++a;
+        while (a > cl && zc[a - 1] - v.oz > lo_w - kBoundEps) --a;
+        int b = std::clamp(int(std::floor((hi_w + v.oz - zc[0]) * inv_res)) + 1, cl - 1, ch);
+        while (b >= cl && zc[b] - v.oz > hi_w + kBoundEps) --b;
+        while (b < ch && zc[b + 1] - v.oz <= hi_w + kBoundEps) ++b;
+        while (a <= b && zc[a] - v.oz <= lo_w + kBoundEps && !exactAt(v, a)) ++a;
+        while (b >= a && zc[b] - v.oz >= hi_w - kBoundEps && !exactAt(v, b)) --b;
+        if (a <= b) s.column_views.push_back({v.yaw, a, b});
+      }
+      if (s.column_views.empty()) continue;
+
+      // Per yaw, the union of its cameras' intervals (views come in yaw order).
+      Scratch::Column column{base, x, y, std::uint32_t(s.intervals.size()), 0};
+      for (std::size_t i = 0; i < s.column_views.size();) {
+        std::size_t j = i;
+        while (j < s.column_views.size() && s.column_views[j].yaw == s.column_views[i].yaw) ++j;
+        std::sort(s.column_views.begin() + std::ptrdiff_t(i),
+                  s.column_views.begin() + std::ptrdiff_t(j),
+                  [](const Interval& p, const Interval& q) { return p.k0 < q.k0; });
+        Interval cur = s.column_views[i];
+        for (std::size_t k = i + 1; k < j; ++k) {
+          const Interval& next = s.column_views[k];
+          if (next.k0 <= cur.k1 + 1) {
+            cur.k1 = std::max(cur.k1, next.k1);
+          } else {
+            s.intervals.push_back(cur);
+            cur = next;
+          }
+        }
+        s.intervals.push_back(cur);
+        i = j;
+      }
+      column.iv1 = std::uint32_t(s.intervals.size());
+      s.columns.push_back(column);
+
+      // Visibility of the voxels some yaw sees; their values, or NaN while not valued.
+      std::uint8_t* need = s.need.data();
+      const Interval* ivs = s.intervals.data();
+      for (std::uint32_t i = column.iv0; i < column.iv1; ++i)
+        std::fill(need + ivs[i].k0, need + ivs[i].k1 + 1, std::uint8_t(1));
+      float* vis_value = s.vis_value.data() + base;
+      std::uint8_t* vis = s.vis.data() + base;
+      for (int z = cl; z <= ch; ++z) {
+        if (!need[z]) continue;
+        need[z] = 0;
+        vis_value[z] = 0.0f;
+        vis[z] = 0;
+        if (!in_ws[2][std::size_t(z)]) continue;
+        const int kz = s.lo.k[2] + z;
+        Brick* b = s.column_bricks[std::size_t((kz >> kBrickShift) - brick_z0)];
+        float* slot = b ? &b->value[std::size_t(brickIndex(kx, ky, kz))] : nullptr;
+        const float value = slot ? *slot : std::numeric_limits<float>::quiet_NaN();
+        if (skip_zero && value == 0.0f) continue;  // known to add nothing
+        ++st.in_view;
+        const std::uint8_t fl = own_fl[z];
+        bool visible;
+        if (!origin_inside) {
+          visible = false;  // decided by a ray below
+        } else if (!(fl & kAny)) {
+          continue;  // every path blocked: the line is too
+        } else if (fl & kAll) {
+          visible = true;
+        } else {
+          const float f = own_f[z];
+          if (by_hidden && f <= visibility_.hidden) continue;
+          visible = by_visible && f >= visibility_.visible;
+        }
+        const VoxelKey key{{std::uint16_t(kx), std::uint16_t(ky), std::uint16_t(kz)}};
+        if (!visible && !lineFree(Vec3(cxw, cyw, zc[z]), key)) continue;
+        ++st.visible;
+        vis[z] = 1;
+        if (std::isnan(value)) {
+          vis_value[z] = value;
+          s.pending.push_back(base + std::size_t(z));
+          s.pending_key.push_back(key);
+          s.pending_slot.push_back(slot);
+        } else {
+          vis_value[z] = value * s.weight;
+        }
+      }
     }
-    evaluateGain(gain_, s.p, s.observed, semantics ? s.probs.data() : nullptr, int(k_n), res,
-                 s.out);
-    for (std::size_t j = 0; j < n_p; ++j) {
-      const std::size_t i = s.pending[j];
-      s.values[i] = s.out[j];
-      if (s.vis_slot[i]) *s.vis_slot[i] = s.out[j];
-    }
-    st.valued += n_p;
   }
-  if (weight != 1.0f)
-    for (float& v : s.values) v *= weight;
+}
+
+void GridViewGain::valuePending(Scratch& s) const {
+  if (s.pending.empty()) return;
+  const bool semantics = gain_.needsClassProbabilities();
+  const std::size_t k_n = std::size_t(map_.numClasses());
+  const std::size_t n_p = s.pending.size();
+  s.p.resize(n_p);
+  s.observed.resize(n_p);
+  s.probs.resize(semantics ? n_p * k_n : 0);
+  for (std::size_t j = 0; j < n_p; ++j) {
+    const VoxelKey& key = s.pending_key[j];
+    const VoxelState vs = map_.state(key);
+    s.p[j] = vs.p_occupied;
+    s.observed[j] = vs.observed ? 1 : 0;
+    if (semantics) map_.classProbabilities(key, std::span<float>(s.probs.data() + j * k_n, k_n));
+  }
+  evaluateGain(gain_, s.p, s.observed, semantics ? s.probs.data() : nullptr, int(k_n),
+               map_.coder().resolution(), s.out);
+  for (std::size_t j = 0; j < n_p; ++j) {
+    s.vis_value[s.pending[j]] = s.out[j] * s.weight;
+    if (s.pending_slot[j]) *s.pending_slot[j] = s.out[j];
+  }
+  stats().valued += n_p;
 }
 
 void GridViewGain::evaluate(const Vec3& position, std::span<const double> yaws,
@@ -689,10 +697,25 @@ void GridViewGain::evaluate(const Vec3& position, std::span<const double> yaws,
   for (std::size_t start = 0; start < yaws.size(); start += 64) {
     const std::size_t n_yaws = std::min<std::size_t>(64, yaws.size() - start);
     collect(position, yaws.subspan(start, n_yaws), options, true, s);
-    for (std::size_t i = 0; i < s.keys.size(); ++i) {
-      const double v = s.values[i];
-      for (std::uint64_t m = s.masks[i]; m; m &= m - 1)
-        gains[start + std::size_t(std::countr_zero(m))] += v;
+    valuePending(s);
+    // Per column and yaw, the sum over the union of its cameras' intervals, in a fixed order that
+    // depends on nothing but that yaw: a yaw gets the same gain alone or in any batch.
+    for (const Scratch::Column& c : s.columns) {
+      const float* v = s.vis_value.data() + c.base;
+      int k0 = std::numeric_limits<int>::max(), k1 = -1;
+      for (std::uint32_t i = c.iv0; i < c.iv1; ++i) {
+        k0 = std::min(k0, s.intervals[i].k0);
+        k1 = std::max(k1, s.intervals[i].k1);
+      }
+      // prefix[z - k0] = sum of the values below z: float values summed in double, exact unless
+      // their magnitudes span more than about 29 bits.
+      double* prefix = s.prefix.data();
+      prefix[0] = 0.0;
+      for (int z = k0; z <= k1; ++z) prefix[z - k0 + 1] = prefix[z - k0] + double(v[z]);
+      for (std::uint32_t i = c.iv0; i < c.iv1; ++i) {
+        const Interval& iv = s.intervals[i];
+        gains[start + iv.yaw] += prefix[iv.k1 - k0 + 1] - prefix[iv.k0 - k0];
+      }
     }
   }
 }
@@ -702,7 +725,13 @@ void GridViewGain::visibleVoxels(const Vec3& position, double yaw, const ViewGai
   Scratch s;
   const double yaws[1] = {yaw};
   collect(position, yaws, options, false, s);
-  out = s.keys;
+  out.clear();
+  for (const Scratch::Column& c : s.columns)
+    for (std::uint32_t i = c.iv0; i < c.iv1; ++i)
+      for (int z = s.intervals[i].k0; z <= s.intervals[i].k1; ++z)
+        if (s.vis[c.base + std::size_t(z)])
+          out.push_back(VoxelKey{{std::uint16_t(s.lo.k[0] + c.x), std::uint16_t(s.lo.k[1] + c.y),
+                                  std::uint16_t(s.lo.k[2] + z)}});
   std::sort(out.begin(), out.end(),
             [](const VoxelKey& a, const VoxelKey& b) { return a.packed() < b.packed(); });
 }

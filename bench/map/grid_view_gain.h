@@ -9,8 +9,16 @@
 // for each voxel the pass knows whether every such path is free (then the line is, exactly),
 // whether none is (then the line is blocked, exactly), and the fraction of free paths. Only voxels
 // in between whose fraction is not decisive get one exact ray through the cached occupancy.
-// Occupancy and per-voxel gains are cached in 8^3 bricks while the map revision stays the same:
-// the nodes of one planning step share most voxels.
+//
+// The pass runs column by column (a column: the voxels of one x, y). For a camera whose image
+// rows stay level as the UAV turns (no pitch, no roll: the rig presets' cameras), a column's
+// centres inside the frustum form one z interval, found in closed form (side planes decided once
+// per column, image rows and range as bounds on z; centres within 1e-7 m of a bound get the exact
+// test), so the frustum costs a few operations per column and camera instead of one test per voxel;
+// tilted cameras get the exact test per voxel. The gain of a yaw is then the sum, per column, of
+// the visible voxels' values over the union of its cameras' intervals. Occupancy and per-voxel
+// gains are cached in 8^3 bricks while the map revision stays the same: the nodes of one planning
+// step share most voxels.
 //
 // Approximation: lines start at the body position rather than at each camera (the rig's cameras
 // sit centimetres from it); with the default thresholds a few voxels in the penumbra of an
@@ -69,13 +77,14 @@ class GridViewGain : public ViewGain {
 
  private:
   struct Scratch;
-  struct ViewTable;
-  // Fills scratch with the voxels visible for some yaw, a bit mask of the yaws that see each and
-  // their gain values; `skip_zero` leaves out voxels whose gain is 0 (they add nothing).
+  // Fills scratch with, per column, each yaw's intervals of voxels in view, and per voxel in them
+  // its gain value when visible (0 when not, NaN while not valued yet); `skip_zero` leaves voxels
+  // whose cached gain is 0 undecided (they add nothing either way).
   void collect(const Vec3& position, std::span<const double> yaws, const ViewGainOptions& options,
                bool skip_zero, Scratch& scratch) const;
+  // Values the voxels collect() left NaN, in one batch, and caches them.
+  void valuePending(Scratch& scratch) const;
   double rangeFor(const Camera& camera, const ViewGainOptions& options) const;
-  static std::shared_ptr<const ViewTable> sharedViewTable(const Rig& rig);
 
   const SemanticMap& map_;
   Rig rig_;
@@ -83,7 +92,6 @@ class GridViewGain : public ViewGain {
   Bounds workspace_;
   double max_range_;
   GridVisibility visibility_;
-  std::shared_ptr<const ViewTable> table_;  // which cameras surely see / may see a direction
   std::uint64_t id_;
 };
 

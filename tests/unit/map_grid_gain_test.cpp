@@ -10,12 +10,12 @@
 #include <stdexcept>
 #include <vector>
 
-#include "map/grid_view_gain.h"
 #include "gain_map_fixture.h"
-#include "map_test_scenes.h"
+#include "map/grid_view_gain.h"
 #include "map/map_collision.h"
 #include "map/reference_view_gain.h"
 #include "map/semantic_map.h"
+#include "map_test_scenes.h"
 #include "plugins/gains/bircher/bircher_gain.h"
 #include "plugins/gains/entropy/entropy_gain.h"
 #include "plugins/planners/rrt_nbv/rrt_explorer.h"
@@ -99,6 +99,40 @@ TEST_F(GridGainTest, ExactModeGainsEqualTheReference) {
       for (std::size_t i = 0; i < yaws.size(); ++i)
         EXPECT_NEAR(g_fast[i], g_ref[i], 1e-3 * std::max(1.0, g_ref[i]))
             << "position " << p.transpose() << " yaw " << yaws[i];
+    }
+  }
+}
+
+// With nothing occupied every line is free, so the frustum tests alone decide. Level cameras take
+// the closed-form column intervals, the pitched one the per-voxel test; both must give exactly the
+// reference's voxels, also for centres that lie exactly on a side plane or an image-row bound (a
+// viewpoint on a voxel centre or face with 0.15 m arms puts many centres on the planes
+// u = 0 and u = width: slope cx / fx = 2 / 3 = 0.4 m / 0.6 m) and at the range cap.
+TEST_F(GridGainTest, FrustumColumnIntervalsEqualTheReferenceExactly) {
+  const Rig rig = rig4(0.15);
+  const GridViewGain fast(map_, rig, bircher_, workspace(), 0.0, kExact);
+  const ReferenceViewGain reference(map_, rig, bircher_, workspace());
+  const std::vector<Vec3> points = {Vec3(0.2, 0.2, 0.2), Vec3(0.0, 0.4, 0.0),
+                                    Vec3(0.13, 0.27, 0.31), Vec3(-1.4, 0.6, -0.2)};
+  const std::vector<double> yaws = {
+      0.0, 0.7, -2.4, 3.0, 0.5 * std::numbers::pi, -0.25 * std::numbers::pi, 1e-9};
+  for (const double range : {0.0, 2.6}) {
+    ViewGainOptions options;
+    options.max_range = range;
+    for (const Vec3& p : points) {
+      for (double yaw : yaws) {
+        std::vector<VoxelKey> a, b;
+        fast.visibleVoxels(p, yaw, options, a);
+        reference.visibleVoxels(p, yaw, options, b);
+        ASSERT_GT(b.size(), 100u);
+        std::sort(b.begin(), b.end(),
+                  [](const VoxelKey& x, const VoxelKey& y) { return x.packed() < y.packed(); });
+        EXPECT_EQ(a, b) << "position " << p.transpose() << " yaw " << yaw << " range " << range;
+      }
+      std::vector<double> g_fast(yaws.size()), g_ref(yaws.size());
+      fast.evaluate(p, yaws, g_fast, options);
+      reference.evaluate(p, yaws, g_ref, options);
+      EXPECT_EQ(g_fast, g_ref) << "position " << p.transpose();  // Bircher: integer sums
     }
   }
 }
