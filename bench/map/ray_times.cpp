@@ -13,15 +13,11 @@
 namespace nbv {
 
 namespace {
+constexpr std::uint8_t kBad = kEndOffKeys, kFace = kEndNearFace;
+}  // namespace
 
-constexpr std::uint8_t kBad = 1, kFace = 2;
-
-// Per end point: key[k] = floor(inverse * end[k]) + kMaxValue, flags kBad when a coordinate is not
-// finite or the key is off the 16-bit space, kFace when the point lies within `margin` (in voxels)
-// of a face of its voxel.
-template <std::size_t kChunk>
 void endKeys(const Eigen::Vector3f* ends, std::size_t m, double inverse, double margin,
-             std::int32_t (&key)[3][kChunk], std::uint8_t* flags) {
+             std::int32_t (&key)[3][kRayChunk], std::uint8_t* flags) {
   std::fill(flags, flags + m, std::uint8_t(0));
   for (int k = 0; k < 3; ++k) {
     std::size_t j = 0;
@@ -67,8 +63,6 @@ void endKeys(const Eigen::Vector3f* ends, std::size_t m, double inverse, double 
     }
   }
 }
-
-}  // namespace
 
 bool prepareRays(const KeyCoder& coder, const Eigen::Vector3f& origin,
                  std::span<const Eigen::Vector3f> ends, PreparedRays& rays, bool times,

@@ -75,6 +75,14 @@ struct PreparedRays {
 // Rays are prepared in chunks of this many.
 constexpr std::size_t kRayChunk = 256;
 
+// End keys of up to kRayChunk points, two at a time in SSE2, bit for bit KeyCoder::key (with
+// inverse = 1 / resolution): key[axis][j] = floor(inverse * ends[j][axis]) + kMaxValue. flags[j]:
+// kEndOffKeys when a coordinate is not finite or off the 16-bit key space (KeyCoder::key false),
+// kEndNearFace when the point lies within `margin` (in voxels) of a face of its voxel.
+constexpr std::uint8_t kEndOffKeys = 1, kEndNearFace = 2;
+void endKeys(const Eigen::Vector3f* ends, std::size_t m, double inverse, double margin,
+             std::int32_t (&key)[3][kRayChunk], std::uint8_t* flags);
+
 // Sees each chunk of rays [first, first + count) right after prepareRays has filled their entries,
 // on the thread that did (chunks run in parallel), with their float directions dir[axis][j] for
 // every ray of the chunk (also rays not kTraced; NaN for zero-length rays): a caller's own per-ray

@@ -281,10 +281,16 @@ void SemanticMap::insertScan(const ScanInput& scan, const InverseModel& model) {
     std::uint32_t last_slot = ~std::uint32_t(0);
     std::uint64_t code_seen = ~std::uint64_t(0);
     VoxelBlock* block = nullptr;
+    const double inverse = 1.0 / coder_.resolution();
+    std::int32_t keys[3][kRayChunk];
+    std::uint8_t flags[kRayChunk];
     for (std::size_t i = 0; i < n; ++i) {
-      if (!st.in_range[i]) continue;
+      const std::size_t j = i % kRayChunk;
+      if (j == 0)  // the next chunk's keys (KeyCoder::key, vectorised)
+        endKeys(scan.endpoints.data() + i, std::min(kRayChunk, n - i), inverse, 0.0, keys, flags);
+      if (!st.in_range[i] || (flags[j] & kEndOffKeys)) continue;
       VoxelKey key;
-      if (!coder_.key(scan.endpoints[i].cast<double>(), key)) continue;
+      for (int a = 0; a < 3; ++a) key.k[a] = std::uint16_t(keys[a][j]);
       std::uint32_t slot;
       if (last_slot != ~std::uint32_t(0) && key == last_key) {
         slot = last_slot;
