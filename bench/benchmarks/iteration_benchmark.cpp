@@ -7,7 +7,8 @@
 // pose on an empty map. Prints the median iteration time (wall clock, the phases run on all cores
 // where they can) and the median of each phase, for the grid evaluator (the bench's default) and,
 // as the baseline in the same run, for the reference (nbvplanner-style) evaluator, and
-//   ratio iteration_vs_reference_gain <median baseline iteration / median grid iteration>.
+//   ratio iteration_vs_reference_gain <median baseline iteration / median grid iteration>;
+// then the grid run again with the approximate free-space fusion of fusion.free_stride = 2.
 // `--quick` (or NBV_BENCH_QUICK=1): 12 iterations with the grid, 3 with the reference.
 #include <benchmark/benchmark.h>
 
@@ -54,7 +55,8 @@ double median(std::vector<double> v) {
 
 enum class Evaluator { kGrid, kReference };
 
-Phases runEpisode(const std::string& scene_path, Evaluator which, int iterations) {
+Phases runEpisode(const std::string& scene_path, Evaluator which, int iterations,
+                  int free_stride = 1) {
   constexpr double kResolution = 0.4;
   World world(scene_path, kResolution);
   const SceneDescription& scene = world.scene();
@@ -110,7 +112,7 @@ Phases runEpisode(const std::string& scene_path, Evaluator which, int iterations
       fusion.segment(oracle, rig.cameras[c], frames[c], k_n);
       segment_ms += msSince(t0);
       t0 = Clock::now();
-      fusion.fuse(map, sensor, inverse, rig.cameras[c], frames[c], 1);
+      fusion.fuse(map, sensor, inverse, rig.cameras[c], frames[c], 1, free_stride);
       fuse_ms += msSince(t0);
     }
     out.segment.push_back(segment_ms);
@@ -165,5 +167,8 @@ int main(int argc, char** argv) {
   nbv::print("reference evaluator", ref);
   std::printf("ratio iteration_vs_reference_gain %.2f\n",
               nbv::median(ref.total) / nbv::median(grid.total));
+  const nbv::Phases fast =
+      nbv::runEpisode(scene, nbv::Evaluator::kGrid, args.quick ? 12 : 40, /*free_stride=*/2);
+  nbv::print("grid evaluator, fusion.free_stride 2", fast);
   return 0;
 }
