@@ -68,6 +68,13 @@ TEST(PinholeRgbd, AxialNoiseHasSigmaLambdaZSquared) {
   const double sigma = 0.005 * 10.0 * 10.0;  // 0.5 m at 10 m
   EXPECT_NEAR(sum / n, 10.0, 5.0 * sigma / std::sqrt(double(n)));
   EXPECT_NEAR(std::sqrt(sq / n), sigma, 0.03 * sigma);
+  // Neighbouring returns (the two halves of one Box-Muller pair, and pairs next to each other)
+  // are uncorrelated.
+  for (int lag : {1, 2}) {
+    double cross = 0.0;
+    for (int i = 0; i + lag < n; ++i) cross += (depth[i] - 10.0) * (depth[i + lag] - 10.0);
+    EXPECT_NEAR(cross / (n - lag) / (sigma * sigma), 0.0, 5.0 / std::sqrt(double(n))) << lag;
+  }
 
   // Same seed, same noise.
   std::vector<float> again(n, 10.0f);

@@ -116,7 +116,23 @@ class PinholeRgbd : public SensorModel {
     const float min_range = float(camera.intrinsics.min_range);
     const float max_range = float(camera.intrinsics.max_range);
     // Row-major, one normal draw per valid return: the stream, hence the result, depends only
-    // on the image and the seed.
+    // on the image and the seed. Box-Muller pairs (cosine and sine of one draw, independent
+    // standard normals) serve two returns each: half the logarithms and square roots.
+    double spare = 0.0;
+    bool have_spare = false;
+    auto normal = [&] {
+      if (have_spare) {
+        have_spare = false;
+        return spare;
+      }
+      double u1 = rng.uniform();
+      while (u1 <= 0.0) u1 = rng.uniform();
+      const double radius = std::sqrt(-2.0 * std::log(u1)),
+                   angle = 6.283185307179586 * rng.uniform();
+      spare = radius * std::sin(angle);
+      have_spare = true;
+      return radius * std::cos(angle);
+    };
     for (int y = 0; y < depth.height; ++y) {
       for (int x = 0; x < depth.width; ++x) {
         float& d = depth.at(x, y);
@@ -125,7 +141,7 @@ class PinholeRgbd : public SensorModel {
           continue;
         }
         double z = d;
-        if (axial_) z += lambda_ * z * z * rng.normal();
+        if (axial_) z += lambda_ * z * z * normal();
         const float measured = float(z);
         d = (measured <= min_range || measured >= max_range) ? 0.0f : measured;
       }
