@@ -186,8 +186,10 @@ struct BoxView {
   double exit_min = 0.0;
 };
 
-void viewBox(const View& v, const int key[3], int size, BoxView& out) {
-  double lo[3], hi[3], c0[3], step[3][3];
+// The box's corners relative to the origin (lo, hi per axis) and its distances d_min, d_max and,
+// for a single voxel, exit_min.
+void boxDistances(const View& v, const int key[3], int size, double lo[3], double hi[3],
+                  BoxView& out) {
   double d_min2 = 0.0, d_max2 = 0.0, gap2[3];
   for (int a = 0; a < 3; ++a) {
     lo[a] = double(key[a] - KeyCoder::kMaxValue) * v.resolution - v.origin[a];
@@ -211,6 +213,11 @@ void viewBox(const View& v, const int key[3], int size, BoxView& out) {
     }
     out.exit_min = std::sqrt(exit2);
   }
+}
+
+// The box's projection; its distances must be set already (boxDistances, with the same lo).
+void viewBox(const View& v, const double lo[3], int size, BoxView& out) {
+  double c0[3], step[3][3];
   for (int i = 0; i < 3; ++i) {
     c0[i] = v.r[i][0] * lo[0] + v.r[i][1] * lo[1] + v.r[i][2] * lo[2];
     for (int a = 0; a < 3; ++a) step[a][i] = v.r[i][a] * size * v.resolution;
@@ -340,11 +347,28 @@ class BlockDecider {
     const int key[3] = {origin.k[0], origin.k[1], origin.k[2]};
     words_ = &grid_.words[index * MarkGrid::kWordsPerBlock];
     base_[0] = key[0], base_[1] = key[1], base_[2] = key[2];
-    node(key, kBlockSide);
+    node(key, kBlockSide, Inherited());
   }
 
  private:
-  void node(const int key[3], int size) {
+  // What a parent box's footprint told: its cells' smallest and largest ray lengths (they bound a
+  // child's, whose footprint lies inside) and whether it lay wholly in the image.
+  struct Inherited {
+    float lo = 0.0f, hi = std::numeric_limits<float>::infinity();
+    bool inside = false;
+  };
+
+  // Skip (0), mark all (1) or undecided (-1) from length bounds over a footprint holding the box's.
+  int decide(const BoxView& b, int size, float lo, float hi, bool inside) const {
+    const double reach = size == 1 ? b.exit_min : b.d_min;
+    if (double(hi) < reach * (1.0 - kRelative) - kAbsolute) return 0;  // no ray gets this far
+    if (inside && double(lo) > b.d_max * (1.0 + kRelative) + kAbsolute &&
+        v_.min_focal * 0.5 * v_.resolution >= kCover * b.d_max)
+      return 1;
+    return -1;
+  }
+
+  void node(const int key[3], int size, const Inherited& parent) {
     ++counters.boxes;
     if (size == 1) {
       VoxelKey k;
@@ -354,30 +378,31 @@ class BlockDecider {
     }
     if (outsideImage(key, size)) return;
     BoxView b;
-    viewBox(v_, key, size, b);
-    if (b.count == 0) return;
-    int r[4];
-    bool inside;
-    if (!cellRect(v_, b, r, inside)) return;
-    float lo, hi;
-    lengthBounds(s_, r[0], r[1], r[2], r[3], lo, hi);
-    const double reach = size == 1 ? b.exit_min : b.d_min;
-    if (double(hi) < reach * (1.0 - kRelative) - kAbsolute) return;  // no ray gets this far
-    if (inside && double(lo) > b.d_max * (1.0 + kRelative) + kAbsolute &&
-        v_.min_focal * 0.5 * v_.resolution >= kCover * b.d_max) {
-      markBox(key, size);
-      return;
-    }
-    if (size > 1) {
-      const int h = size / 2;
-      for (int c = 0; c < 8; ++c) {
-        const int child[3] = {key[0] + (c & 1 ? h : 0), key[1] + (c & 2 ? h : 0),
-                              key[2] + (c & 4 ? h : 0)};
-        node(child, h);
+    double lo3[3], hi3[3];
+    boxDistances(v_, key, size, lo3, hi3, b);
+    // The parent's bounds first: no projection needed when they already decide.
+    int verdict = decide(b, size, parent.lo, parent.hi, parent.inside);
+    if (verdict < 0) {
+      viewBox(v_, lo3, size, b);
+      if (b.count == 0) return;
+      int r[4];
+      bool inside;
+      if (!cellRect(v_, b, r, inside)) return;
+      float lo, hi;
+      lengthBounds(s_, r[0], r[1], r[2], r[3], lo, hi);
+      verdict = decide(b, size, lo, hi, inside);
+      if (verdict < 0 && size > 1) {
+        const int h = size / 2;
+        const Inherited mine{lo, hi, inside};
+        for (int c = 0; c < 8; ++c) {
+          const int child[3] = {key[0] + (c & 1 ? h : 0), key[1] + (c & 2 ? h : 0),
+                                key[2] + (c & 4 ? h : 0)};
+          node(child, h, mine);
+        }
+        return;
       }
-      return;
     }
-    if (voxelVisited(key, b)) markBox(key, 1);
+    if (verdict == 1 || (verdict < 0 && voxelVisited(key, b))) markBox(key, size);
   }
 
   const VoxelKey& prepared_origin() const { return s_.prepared.origin_key; }
