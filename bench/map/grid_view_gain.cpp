@@ -419,6 +419,120 @@ void GridViewGain::collect(const Vec3& position, std::span<const double> yaws,
     });
     return !blocked;
   };
+  // lineFree from inside the local grid: the same walk (the same start, steps and comparisons in
+  // the same double arithmetic, so the same voxels) on local cell indices, its state in registers
+  // and the axis chosen without branches (the choice is unpredictable).
+  const std::uint8_t* occ_all = s.occupied.data();
+  const std::uint8_t* eff_all = s.eff_flags.data();
+  auto lineFreeLocal = [&](const Vec3& centre, const VoxelKey& target, std::size_t target_cell) {
+    const Vec3 d = centre - position;
+    const double length = d.norm();
+    const Vec3 dir = d / length;
+    int step[3];
+    double t_max[3], t_delta[3];
+    for (int i = 0; i < 3; ++i) {
+      const double lower = double(int(origin_key.k[i]) - KeyCoder::kMaxValue) * res;
+      if (dir[i] > 0.0) {
+        step[i] = 1;
+        t_max[i] = (lower + res - position[i]) / dir[i];
+        t_delta[i] = res / dir[i];
+      } else if (dir[i] < 0.0) {
+        step[i] = -1;
+        t_max[i] = (lower - position[i]) / dir[i];
+        t_delta[i] = -res / dir[i];
+      } else {
+        step[i] = 0;
+        t_max[i] = walk::kInf;
+        t_delta[i] = walk::kInf;
+      }
+    }
+    // Steps left per axis to the target's voxel (the walk never passes it on an axis; should it,
+    // the count goes negative and the walk starts over as lineFree).
+    const int lt[3] = {int(target.k[0]) - s.lo.k[0], int(target.k[1]) - s.lo.k[1],
+                       int(target.k[2]) - s.lo.k[2]};
+    int left[3];
+    for (int i = 0; i < 3; ++i) left[i] = std::abs(lt[i] - o[i]);
+    // Skip the free start of the walk. A voxel u whose every lattice path from the origin and
+    // itself are free (eff kAll) means the whole key box between the origin's voxel and u is free.
+    // Such voxels on the line are a prefix of it (the boxes nest), found by bisection; the walk
+    // then takes every step before t_skip (a voxel short of u) axis by axis: the same additions in
+    // the same order per axis give the same state as the merged walk. The walk's voxels are
+    // monotone per axis, so they all lie in the box when its last one does, which is checked:
+    // then they are free and the result is the same. Probes only read voxels in the key box
+    // between the origin and the target, whose flags this pass has set (their columns come first
+    // in pass order), whatever the rounding of the probe point.
+    const double lo_c[3] = {coder.centre(s.lo.k[0]) - 0.5 * res,
+                            coder.centre(s.lo.k[1]) - 0.5 * res,
+                            coder.centre(s.lo.k[2]) - 0.5 * res};
+    int box[3] = {o[0], o[1], o[2]};
+    auto freeBoxAt = [&](double t, int* u) {
+      for (int i = 0; i < 3; ++i) {
+        u[i] = int(std::floor((position[i] + t * dir[i] - lo_c[i]) * inv_res));
+        if (u[i] < std::min(o[i], lt[i]) || u[i] > std::max(o[i], lt[i])) return false;
+      }
+      return (eff_all[std::size_t(u[0]) * sx + std::size_t(u[1]) * sy + std::size_t(u[2])] &
+              kAll) != 0;
+    };
+    double t_lo = 0.0, t_hi = length;
+    for (int it = 0; it < 3; ++it) {  // to 1/8 of the line: more probes cost more than they skip
+      const double mid = 0.5 * (t_lo + t_hi);
+      int u[3];
+      if (freeBoxAt(mid, u)) {
+        t_lo = mid;
+        for (int i = 0; i < 3; ++i) box[i] = u[i];
+      } else {
+        t_hi = mid;
+      }
+    }
+    const double t_skip = t_lo - res;
+    if (t_skip > 0.0) {
+      double tm[3] = {t_max[0], t_max[1], t_max[2]};
+      int moved[3] = {0, 0, 0};
+      bool inside = true;
+      for (int i = 0; i < 3; ++i) {
+        while (tm[i] < t_skip) {
+          tm[i] += t_delta[i];
+          ++moved[i];
+        }
+        const int at = o[i] + step[i] * moved[i];
+        inside = inside && moved[i] <= left[i] && (at - o[i]) * (box[i] - at) >= 0;
+      }
+      if (inside) {
+        for (int i = 0; i < 3; ++i) {
+          t_max[i] = tm[i];
+          left[i] -= moved[i];
+        }
+      }
+    }
+    std::ptrdiff_t cell = std::ptrdiff_t(lt[0] - step[0] * left[0]) * std::ptrdiff_t(sx) +
+                          std::ptrdiff_t(lt[1] - step[1] * left[1]) * std::ptrdiff_t(sy) +
+                          std::ptrdiff_t(lt[2] - step[2] * left[2]);
+    const std::ptrdiff_t cs0 = step[0] * std::ptrdiff_t(sx), cs1 = step[1] * std::ptrdiff_t(sy),
+                         cs2 = step[2];
+    double t0 = t_max[0], t1 = t_max[1], t2 = t_max[2];
+    const double d0 = t_delta[0], d1 = t_delta[1], d2 = t_delta[2];
+    int left0 = left[0], left1 = left[1], left2 = left[2];
+    ++st.rays;
+    while (cell != std::ptrdiff_t(target_cell)) {
+      if (occ_all[cell]) return false;
+      const bool a01 = t0 < t1, a02 = t0 < t2, a12 = t1 < t2;
+      const bool s0 = a01 & a02, s1 = !a01 & a12, s2 = !(s0 | s1);
+      const double tm = s0 ? t0 : (s1 ? t1 : t2);
+      if (!(tm < length)) return true;
+      t0 = s0 ? t0 + d0 : t0;
+      t1 = s1 ? t1 + d1 : t1;
+      t2 = s2 ? t2 + d2 : t2;
+      cell += s0 ? cs0 : (s1 ? cs1 : cs2);
+      left0 -= s0;
+      left1 -= s1;
+      left2 -= s2;
+      if ((left0 | left1 | left2) < 0) {
+        --st.rays;
+        return lineFree(centre, target);
+      }
+    }
+    return true;
+  };
 
   const bool by_hidden = visibility_.hidden > 0.0f, by_visible = visibility_.visible < 1.0f;
   const int brick_z0 = s.lo.k[2] >> kBrickShift;
@@ -647,7 +761,10 @@ void GridViewGain::collect(const Vec3& position, std::span<const double> yaws,
           visible = by_visible && f >= visibility_.visible;
         }
         const VoxelKey key{{std::uint16_t(kx), std::uint16_t(ky), std::uint16_t(kz)}};
-        if (!visible && !lineFree(Vec3(cxw, cyw, zc[z]), key)) continue;
+        if (!visible &&
+            !(origin_inside ? lineFreeLocal(Vec3(cxw, cyw, zc[z]), key, base + std::size_t(z))
+                            : lineFree(Vec3(cxw, cyw, zc[z]), key)))
+          continue;
         ++st.visible;
         vis[z] = 1;
         if (std::isnan(value)) {

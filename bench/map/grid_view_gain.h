@@ -8,7 +8,9 @@
 // to a voxel centre is one of the monotone 6-connected lattice paths from the origin's voxel, and
 // for each voxel the pass knows whether every such path is free (then the line is, exactly),
 // whether none is (then the line is blocked, exactly), and the fraction of free paths. Only voxels
-// in between whose fraction is not decisive get one exact ray through the cached occupancy.
+// in between whose fraction is not decisive get one exact ray through the cached occupancy: the
+// reference's voxel walk, with its free start (inside the key box of a voxel whose every path is
+// free) taken axis by axis, which leaves the walk's state and result exactly as they were.
 //
 // The pass runs column by column (a column: the voxels of one x, y). For a camera whose image
 // rows stay level as the UAV turns (no pitch, no roll: the rig presets' cameras), a column's

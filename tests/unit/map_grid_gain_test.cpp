@@ -84,6 +84,35 @@ TEST_F(GridGainTest, ExactModeSeesExactlyTheReferenceVoxelsThroughOcclusion) {
     }
 }
 
+// Exact rays start with the free part of the line skipped (the key box between the origin and a
+// voxel whose every lattice path is free) and walk the rest on local cells; scattered clutter,
+// viewpoints on a voxel corner, a face and a centre (ties in the walk's axis choice) and lines
+// along the grid axes must still give exactly the reference's voxels.
+TEST_F(GridGainTest, ExactRaysThroughClutterSeeExactlyTheReferenceVoxels) {
+  std::vector<Eigen::Vector3f> endpoints = test::wallAndPillar();
+  for (int i = 0; i < 60; ++i)
+    endpoints.emplace_back(-3.9f + 0.1f * float((i * 37) % 78), -3.9f + 0.1f * float((i * 53) % 78),
+                           -1.5f + 0.1f * float((i * 17) % 30));
+  insert(Vec3(0.05, 0.02, 0.03), endpoints);
+  insert(Vec3(-1.1, 0.9, -0.2), endpoints);
+  const Rig rig = rig4(0.0);
+  const GridViewGain fast(map_, rig, bircher_, workspace(), 0.0, kExact);
+  const ReferenceViewGain reference(map_, rig, bircher_, workspace());
+  std::size_t rays = 0;
+  for (const Vec3& p : {Vec3(0.0, 0.0, 0.0), Vec3(0.2, 0.2, 0.2), Vec3(0.4, -0.2, 0.0),
+                        Vec3(-0.8, 0.4, 0.37), Vec3(0.61, -1.13, -0.29)})
+    for (double yaw : {0.0, std::numbers::pi / 2, 0.7, -2.4, 3.0}) {
+      std::vector<VoxelKey> a, b;
+      fast.visibleVoxels(p, yaw, {}, a);
+      rays += GridViewGain::lastStats().rays;
+      reference.visibleVoxels(p, yaw, {}, b);
+      std::sort(b.begin(), b.end(),
+                [](const VoxelKey& x, const VoxelKey& y) { return x.packed() < y.packed(); });
+      EXPECT_EQ(a, b) << "position " << p.transpose() << " yaw " << yaw;
+    }
+  EXPECT_GT(rays, 1000u) << "the exact rays were hardly exercised";
+}
+
 TEST_F(GridGainTest, ExactModeGainsEqualTheReference) {
   buildScene();
   const Rig rig = rig4(0.0);
