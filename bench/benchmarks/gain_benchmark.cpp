@@ -109,13 +109,7 @@ void report() {
       fast.evaluate(s.positions[i], s.yaws, a, rangeOptions());
       const double c1 = threadCpuSeconds();
       const auto w1 = Clock::now();
-      const GridViewGainStats st = GridViewGain::lastStats();
-      sum.cells += st.cells;
-      sum.in_view += st.in_view;
-      sum.rays += st.rays;
-      sum.visible += st.visible;
-      sum.valued += st.valued;
-      sum.bricks_filled += st.bricks_filled;
+      sum += GridViewGain::lastStats();
       reference.evaluate(s.positions[i], s.yaws, b, rangeOptions());
       const double c2 = threadCpuSeconds();
       const auto w2 = Clock::now();

@@ -47,13 +47,7 @@ struct TimedViewGain : ViewGain {
     seconds += threadCpuSeconds() - t0;
     ++calls;
     if (dynamic_cast<const GridViewGain*>(&inner)) {
-      const GridViewGainStats st = GridViewGain::lastStats();
-      work.cells += st.cells;
-      work.in_view += st.in_view;
-      work.rays += st.rays;
-      work.visible += st.visible;
-      work.valued += st.valued;
-      work.bricks_filled += st.bricks_filled;
+      work += GridViewGain::lastStats();
     }
   }
 };
@@ -129,13 +123,7 @@ PlanTimes planTimes(MakeView&& make_view, double gain_range, int plans) {
     nodes.push_back(double(explorer.tree().size() - 1));
     calls.push_back(timed_view.calls);
     all_calls += std::size_t(timed_view.calls);
-    const GridViewGainStats& w = timed_view.work;
-    work.cells += w.cells;
-    work.in_view += w.in_view;
-    work.rays += w.rays;
-    work.visible += w.visible;
-    work.valued += w.valued;
-    work.bricks_filled += w.bricks_filled;
+    work += timed_view.work;
     benchmark::DoNotOptimize(r.gain);
   }
   const std::size_t c = std::max<std::size_t>(1, all_calls);

@@ -58,6 +58,12 @@ struct GridViewGainStats {
   std::size_t visible = 0;  // voxels counted for some yaw
   std::size_t valued = 0;   // gain values computed (not cached)
   std::size_t bricks_filled = 0;
+
+  GridViewGainStats& operator+=(const GridViewGainStats& o) {
+    cells += o.cells, in_view += o.in_view, rays += o.rays, visible += o.visible;
+    valued += o.valued, bricks_filled += o.bricks_filled;
+    return *this;
+  }
 };
 
 class GridViewGain : public ViewGain {
