@@ -11,6 +11,16 @@ def _row(name, s):
         " | ".join(cells))
 
 
+def _grow_text(g):
+    parts = []
+    if any(g.get("res", [])):
+        parts.append("residual blocks %s at 1/8, 1/16, 1/32 of the context branch, dilation %s" %
+                     (g["res"], g.get("res_dilation", [1, 1, 1])))
+    if g.get("refine4"):
+        parts.append("a %d-channel 1/4-resolution refinement head" % g["refine4"])
+    return "; ".join(parts) or str(g)
+
+
 def write(path, info, config_path, root):
     cfg = info["config"]
     classes = cfg["classes"]
@@ -41,6 +51,12 @@ def write(path, info, config_path, root):
             text += ", class weights %s" % st["class_weight"]
         if st.get("reset_optimizer"):
             text += ", fresh optimizer"
+        if st.get("new_lr_mult"):
+            text += ", grown blocks at %g x the lr (own parameter group, fresh optimizer)" % (
+                st["new_lr_mult"])
+        if st.get("grow"):
+            text += ", first grows the net (%s; new blocks start as identities, fresh optimizer)" % (
+                _grow_text(st["grow"]))
         return text
 
     vals = ", ".join("%s: scene seed %d, %d views, style %s, dataset seed %d" %
@@ -54,6 +70,13 @@ def write(path, info, config_path, root):
         "and 1/32 with attention refinement and global context; feature fusion; x8 bilinear",
         "upsampling) trained from scratch on the bench's own renders. Source:",
         "`bench/tools/segmenter/` (model.py, data.py, train.py, export.py, evaluate.py).",
+    ] + ([
+        "Grown during training (a stage's `grow` entry; the grown net starts out computing",
+        "exactly what the smaller one did): %s. Shipped architecture: `%s`." % (
+            "; ".join(_grow_text(st["grow"]) + " before stage %d" % (si + 1)
+                      for si, st in enumerate(cfg["stages"]) if st.get("grow")),
+            info.get("arch", cfg["arch"])),
+    ] if any(st.get("grow") for st in cfg["stages"]) else []) + [
         "",
         "## Contract",
         "",

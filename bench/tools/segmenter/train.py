@@ -12,6 +12,9 @@ the last finished stage when the checkpoint's recipe matches the config):
  3. training (CPU, `threads` compute threads, torch.manual_seed(seed), seeded batch order and
     augmentation): stages of (input size, epochs, batch, lr) with AdamW and a poly learning rate,
     cross-entropy (eq. 4) on the main head plus aux_weight x the two auxiliary context heads;
+    a stage's `grow` entry (model.py arch keys) first switches to a larger net holding the
+    trained weights, whose new blocks start as identities (checked), and `new_lr_mult` trains
+    those new blocks at that multiple of the stage's lr (their own AdamW parameter group);
  4. export to ONNX + sidecars (export.py), evaluation on the test sets (evaluate.py), and
     MODEL_CARD.md beside the model.
 """
@@ -34,7 +37,7 @@ sys.path.insert(0, HERE)
 import data  # noqa: E402
 import evaluate  # noqa: E402
 import export  # noqa: E402
-from model import BiSeNetSmall, count_params  # noqa: E402
+from model import BiSeNetSmall, count_params, is_grown  # noqa: E402
 
 ROOT = os.path.abspath(os.path.join(HERE, "..", "..", ".."))
 
@@ -94,6 +97,45 @@ def _recipe(cfg):
                                 "weight_decay")}
 
 
+def arch_at(cfg, n):
+    """Architecture after the first n stages: cfg's `arch` updated by each earlier stage's `grow`
+    entry (a stage with `grow` switches to the grown net before it trains)."""
+    arch = dict(cfg["arch"])
+    for st in cfg["stages"][:n]:
+        arch.update(st.get("grow", {}))
+    return arch
+
+
+def grow(cfg, model, si):
+    """The net of stage si's `grow` entry with model's weights loaded; its new blocks start so that
+    it computes what model did (checked on a random input, eval mode)."""
+    arch = arch_at(cfg, si + 1)
+    # Own seed for the new blocks' initial weights, so a resumed run and a from-scratch run agree.
+    torch.manual_seed(cfg["seed"] * 1000 + si)
+    grown = BiSeNetSmall(num_classes=len(cfg["classes"]), **arch)
+    missing, unexpected = grown.load_state_dict(model.state_dict(), strict=False)
+    if unexpected:
+        raise RuntimeError("stage %d grow %s: weights %s of the old net have no place in the grown "
+                           "one; growth may only add blocks" % (si + 1, st_grow(cfg, si),
+                                                                unexpected[:4]))
+    model.eval()
+    grown.eval()
+    with torch.no_grad():
+        x = torch.randn(2, 3, 144, 256, generator=torch.Generator().manual_seed(si))
+        diff = (grown(x) - model(x)).abs().max().item()
+    log("stage %d: grew %s -> %s (%d new tensors, %d -> %d parameters), max output change %.2e" %
+        (si + 1, arch_at(cfg, si), arch, len(missing), count_params(model), count_params(grown),
+         diff))
+    if diff > 1e-4:
+        raise RuntimeError("stage %d grow %s changed the output by %g; new blocks must start as "
+                           "identities" % (si + 1, st_grow(cfg, si), diff))
+    return grown
+
+
+def st_grow(cfg, si):
+    return json.dumps(cfg["stages"][si].get("grow"))
+
+
 def stage_specs(cfg, si):
     """Training datasets of stage si: the base `train` list plus every `add_train` list of the
     stages up to si (data added later in the recipe keeps the earlier stages reproducible)."""
@@ -117,9 +159,20 @@ def train(cfg, ckpt_path):
     torch.manual_seed(cfg["seed"])
     model = BiSeNetSmall(num_classes=len(cfg["classes"]), **cfg["arch"])
 
-    def new_opt():
-        return torch.optim.AdamW(model.parameters(), lr=cfg["stages"][0]["lr"],
-                                 weight_decay=cfg["weight_decay"])
+    def new_opt(grouped=False):
+        # grouped: the blocks added by growth in a second parameter group, so a stage's
+        # new_lr_mult can train them faster than the weights they were added to.
+        if not grouped:
+            return torch.optim.AdamW(model.parameters(), lr=cfg["stages"][0]["lr"],
+                                     weight_decay=cfg["weight_decay"])
+        named = list(model.named_parameters())
+        return torch.optim.AdamW(
+            [{"params": [p for n, p in named if not is_grown(n)], "grown": False},
+             {"params": [p for n, p in named if is_grown(n)], "grown": True}],
+            lr=cfg["stages"][0]["lr"], weight_decay=cfg["weight_decay"])
+
+    def grouped_at(n):
+        return any("new_lr_mult" in st for st in cfg["stages"][:n])
 
     opt = new_opt()
     history, done, before = [], 0, 0.0
@@ -127,6 +180,9 @@ def train(cfg, ckpt_path):
         ckpt = torch.load(ckpt_path, map_location="cpu")
         n = len(ckpt.get("stages", []))
         if ckpt.get("recipe") == _recipe(cfg) and ckpt["stages"] == cfg["stages"][:n]:
+            if arch_at(cfg, n) != cfg["arch"]:
+                model = BiSeNetSmall(num_classes=len(cfg["classes"]), **arch_at(cfg, n))
+                opt = new_opt(grouped_at(n))
             model.load_state_dict(ckpt["state_dict"])
             if ckpt.get("optimizer"):
                 opt.load_state_dict(ckpt["optimizer"])
@@ -137,8 +193,12 @@ def train(cfg, ckpt_path):
     for si, st in enumerate(cfg["stages"]):
         if si < done:
             continue
-        if st.get("reset_optimizer"):
-            opt = new_opt()
+        if st.get("grow"):
+            model = grow(cfg, model, si)
+            opt = new_opt(grouped_at(si + 1))  # the grown net has new parameters
+        if st.get("reset_optimizer") or (grouped_at(si + 1) and not grouped_at(si)):
+            opt = new_opt(grouped_at(si + 1))
+        mult = st.get("new_lr_mult", 1.0)
         if loaded_specs != stage_specs(cfg, si):
             rgb = lab = None  # free the old arrays before loading the larger set
             loaded_specs = stage_specs(cfg, si)
@@ -164,7 +224,8 @@ def train(cfg, ckpt_path):
             te, loss_sum, n = time.time(), 0.0, 0
             for x, y in batches:
                 for group in opt.param_groups:
-                    group["lr"] = poly(st["lr"], step, total)
+                    group["lr"] = poly(st["lr"], step, total) * (mult if group.get("grown")
+                                                                  else 1.0)
                 out, a16, a32 = model(x)
                 loss = ce(out, y) + cfg["aux_weight"] * (ce(a16, y) + ce(a32, y))
                 opt.zero_grad()
@@ -186,7 +247,7 @@ def train(cfg, ckpt_path):
             epoch += 1
         torch.save({"state_dict": model.state_dict(), "optimizer": opt.state_dict(),
                     "classes": cfg["classes"], "mean": cfg["mean"], "std": cfg["std"],
-                    "arch": cfg["arch"], "recipe": _recipe(cfg), "stages": cfg["stages"][:si + 1],
+                    "arch": arch_at(cfg, si + 1), "recipe": _recipe(cfg), "stages": cfg["stages"][:si + 1],
                     "history": history, "train_seconds": time.time() - t0}, ckpt_path)
         # A copy per stage, so a stage that does worse on the validation set can be dropped from
         # the recipe and training resumed from the one before.
@@ -234,7 +295,7 @@ def main():
     ckpt_path = os.path.join(cfg["work"], "checkpoint.pt")
     if args.skip_train:
         ckpt = torch.load(ckpt_path, map_location="cpu")
-        model = BiSeNetSmall(num_classes=len(cfg["classes"]), **cfg["arch"])
+        model = BiSeNetSmall(num_classes=len(cfg["classes"]), **ckpt.get("arch", cfg["arch"]))
         model.load_state_dict(ckpt["state_dict"])
         history, seconds = ckpt["history"], ckpt["train_seconds"]
     else:
@@ -263,6 +324,7 @@ def main():
             "stage_images": [sum(len(data.image_names(dataset_dir(cfg["work"], s)))
                                  for s in stage_specs(cfg, si)) for si in range(len(cfg["stages"]))], "train_seconds": seconds,
             "history": history, "params": count_params(model),
+            "arch": arch_at(cfg, len(cfg["stages"])),
             "onnx": os.path.relpath(onnx_path, ROOT),
             "onnx_bytes": os.path.getsize(onnx_path), "sha256": digest, "results": results,
             "val_results": val_results,
