@@ -347,7 +347,8 @@ class BlockDecider {
     const int key[3] = {origin.k[0], origin.k[1], origin.k[2]};
     words_ = &grid_.words[index * MarkGrid::kWordsPerBlock];
     base_[0] = key[0], base_[1] = key[1], base_[2] = key[2];
-    node(key, kBlockSide, Inherited());
+    // The whole image bounds a block's footprint: nothing beyond the longest ray is reached.
+    node(key, kBlockSide, Inherited{0.0f, v_.farthest, false});
   }
 
  private:
@@ -376,13 +377,13 @@ class BlockDecider {
       if (k == prepared_origin()) return;     // the caller marks the origin's voxel
       if (hits_ && hits_->marked(k)) return;  // gets the occupied update: no free mark needed
     }
-    if (outsideImage(key, size)) return;
     BoxView b;
     double lo3[3], hi3[3];
     boxDistances(v_, key, size, lo3, hi3, b);
     // The parent's bounds first: no projection needed when they already decide.
     int verdict = decide(b, size, parent.lo, parent.hi, parent.inside);
     if (verdict < 0) {
+      if (outsideImage(lo3, size)) return;
       viewBox(v_, lo3, size, b);
       if (b.count == 0) return;
       int r[4];
@@ -407,18 +408,11 @@ class BlockDecider {
 
   const VoxelKey& prepared_origin() const { return s_.prepared.origin_key; }
 
-  // Cheap culls before projecting the box: wholly beyond the longest ray, or wholly outside one of
-  // the image's side planes (margins of a micrometre: the box corners are exact to ~1e-14 m).
-  bool outsideImage(const int key[3], int size) const {
+  // A cheap cull before projecting the box: wholly outside one of the image's side planes (margin
+  // of a micrometre: the corners, lo + {0, size} * res, are exact to ~1e-14 m).
+  bool outsideImage(const double lo[3], int size) const {
     const double half = 0.5 * size * v_.resolution;
-    double c[3], gap2 = 0.0;
-    for (int a = 0; a < 3; ++a) {
-      c[a] = (double(key[a] - KeyCoder::kMaxValue) + 0.5 * size) * v_.resolution - v_.origin[a];
-      const double g = std::fabs(c[a]) - half;
-      if (g > 0.0) gap2 += g * g;
-    }
-    const double reach = double(v_.farthest) * (1.0 + kRelative) + kAbsolute;
-    if (gap2 > reach * reach) return true;
+    const double c[3] = {lo[0] + half, lo[1] + half, lo[2] + half};
     for (const auto& n : v_.side) {
       const double top = n[0] * c[0] + n[1] * c[1] + n[2] * c[2] +
                          half * (std::fabs(n[0]) + std::fabs(n[1]) + std::fabs(n[2]));

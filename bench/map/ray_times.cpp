@@ -12,10 +12,6 @@
 
 namespace nbv {
 
-namespace {
-constexpr std::uint8_t kBad = kEndOffKeys, kFace = kEndNearFace;
-}  // namespace
-
 void endKeys(const Eigen::Vector3f* ends, std::size_t m, double inverse, double margin,
              std::int32_t (&key)[3][kRayChunk], std::uint8_t* flags) {
   std::fill(flags, flags + m, std::uint8_t(0));
@@ -42,24 +38,25 @@ void endKeys(const Eigen::Vector3f* ends, std::size_t m, double inverse, double 
       for (int h = 0; h < 2; ++h) {
         const std::int32_t v = truncated[h] - ((down >> h) & 1) + KeyCoder::kMaxValue;
         key[k][j + h] = v;
-        if (!((finite >> h) & 1) || v < 0 || v >= 2 * KeyCoder::kMaxValue) flags[j + h] |= kBad;
-        if ((face >> h) & 1) flags[j + h] |= kFace;
+        if (!((finite >> h) & 1) || v < 0 || v >= 2 * KeyCoder::kMaxValue)
+          flags[j + h] |= kEndOffKeys;
+        if ((face >> h) & 1) flags[j + h] |= kEndNearFace;
       }
     }
 #endif
     for (; j < m; ++j) {
       const double f = inverse * double(ends[j][k]);
       if (!(std::fabs(f) < 1e9)) {
-        flags[j] |= kBad;
+        flags[j] |= kEndOffKeys;
         key[k][j] = 0;
         continue;
       }
       const double whole = std::floor(f);
       const int v = int(whole) + KeyCoder::kMaxValue;
       key[k][j] = v;
-      if (v < 0 || v >= 2 * KeyCoder::kMaxValue) flags[j] |= kBad;
+      if (v < 0 || v >= 2 * KeyCoder::kMaxValue) flags[j] |= kEndOffKeys;
       const double fraction = f - whole;
-      if (fraction < margin || fraction > 1.0 - margin) flags[j] |= kFace;
+      if (fraction < margin || fraction > 1.0 - margin) flags[j] |= kEndNearFace;
     }
   }
 }
@@ -138,18 +135,18 @@ bool prepareRays(const KeyCoder& coder, const Eigen::Vector3f& origin,
           // End keys (KeyCoder::key's floor(inverse * coordinate)) and the end point's place in
           // its voxel, two rays at a time in SSE2; bit for bit the scalar arithmetic.
           std::int32_t key[3][kChunk];
-          std::uint8_t flags[kChunk];  // kBad: not finite or off the key space; kFace: near a face
+          std::uint8_t flags[kChunk];  // kEndOffKeys, kEndNearFace
           endKeys(ends.data() + c0, m, inverse, margin, key, flags);
           for (std::size_t j = 0; j < m; ++j) {
             const std::size_t i = c0 + j;
             std::uint8_t& kind = rays.kind[i];
-            bool fragile = flags[j] & kBad, same = true;
+            bool fragile = flags[j] & kEndOffKeys, same = true;
             for (int k = 0; k < 3; ++k) {
               rays.end_key[i].k[k] = std::uint16_t(key[k][j]);
               same = same && key[k][j] == int(origin_key.k[k]);
               fragile = fragile || dir[k][j] == 0.0f;
             }
-            const bool near_face = flags[j] & kFace;
+            const bool near_face = flags[j] & kEndNearFace;
             if (fragile) {
               kind = PreparedRays::kFragile;  // forEachRayKey decides
               continue;
