@@ -7,6 +7,8 @@
 #include <span>
 #include <vector>
 
+#include "map/semantic_map.h"
+
 namespace nbv {
 
 // values[i] = gain of voxel i. `class_probs` is n × num_classes row-major, or null when the gain
@@ -24,5 +26,35 @@ inline void evaluateGain(const GainFunction& gain, std::span<const float> p_occu
   values.assign(batch.size, 0.0f);
   if (batch.size > 0) gain.evaluate(batch, values);
 }
+
+// The gain inputs of a list of voxels (occupancy, observed, and the class distribution when the
+// gain reads it), gathered the same way by every evaluator and valued in one evaluateGain call.
+struct GainInputs {
+  std::vector<float> p_occupied, class_probs;
+  std::vector<std::uint8_t> observed;
+
+  void clear() {
+    p_occupied.clear();
+    class_probs.clear();
+    observed.clear();
+  }
+  std::size_t size() const { return p_occupied.size(); }
+  void add(const SemanticMap& map, const GainFunction& gain, const VoxelKey& key,
+           const VoxelState& state) {
+    p_occupied.push_back(state.p_occupied);
+    observed.push_back(state.observed ? 1 : 0);
+    if (!gain.needsClassProbabilities()) return;
+    const std::size_t k = std::size_t(map.numClasses()), at = class_probs.size();
+    class_probs.resize(at + k);
+    map.classProbabilities(key, std::span<float>(class_probs.data() + at, k));
+  }
+  // values[i] = gain of the i-th voxel added.
+  void evaluate(const SemanticMap& map, const GainFunction& gain,
+                std::vector<float>& values) const {
+    evaluateGain(gain, p_occupied, observed,
+                 gain.needsClassProbabilities() ? class_probs.data() : nullptr, map.numClasses(),
+                 map.coder().resolution(), values);
+  }
+};
 
 }  // namespace nbv

@@ -141,8 +141,8 @@ struct GridViewGain::Scratch {
   std::vector<std::size_t> pending;
   std::vector<VoxelKey> pending_key;
   std::vector<float*> pending_slot;
-  std::vector<float> p, probs, out;
-  std::vector<std::uint8_t> observed;
+  GainInputs inputs;
+  std::vector<float> out;
   std::vector<float> inverse;  // 1 / n
   float weight = 1.0f;
 };
@@ -782,21 +782,10 @@ void GridViewGain::collect(const Vec3& position, std::span<const double> yaws,
 
 void GridViewGain::valuePending(Scratch& s) const {
   if (s.pending.empty()) return;
-  const bool semantics = gain_.needsClassProbabilities();
-  const std::size_t k_n = std::size_t(map_.numClasses());
   const std::size_t n_p = s.pending.size();
-  s.p.resize(n_p);
-  s.observed.resize(n_p);
-  s.probs.resize(semantics ? n_p * k_n : 0);
-  for (std::size_t j = 0; j < n_p; ++j) {
-    const VoxelKey& key = s.pending_key[j];
-    const VoxelState vs = map_.state(key);
-    s.p[j] = vs.p_occupied;
-    s.observed[j] = vs.observed ? 1 : 0;
-    if (semantics) map_.classProbabilities(key, std::span<float>(s.probs.data() + j * k_n, k_n));
-  }
-  evaluateGain(gain_, s.p, s.observed, semantics ? s.probs.data() : nullptr, int(k_n),
-               map_.coder().resolution(), s.out);
+  s.inputs.clear();
+  for (const VoxelKey& key : s.pending_key) s.inputs.add(map_, gain_, key, map_.state(key));
+  s.inputs.evaluate(map_, gain_, s.out);
   for (std::size_t j = 0; j < n_p; ++j) {
     s.vis_value[s.pending[j]] = s.out[j] * s.weight;
     if (s.pending_slot[j]) *s.pending_slot[j] = s.out[j];

@@ -1,4 +1,3 @@
-#include "map/gain_batch.h"
 #include "map/panorama_view_gain.h"
 
 #include <algorithm>
@@ -10,6 +9,7 @@
 #include <stdexcept>
 #include <string>
 
+#include "map/gain_batch.h"
 #include "map/voxel_walk.h"
 
 namespace nbv {
@@ -103,8 +103,8 @@ struct PanoramaViewGain::Scratch {
   std::vector<std::uint8_t> state;    // kInWorkspace | kNearCentre
   std::vector<std::uint32_t> voxels;  // indices into the voxel cache, counted ones only
   std::vector<Vec3> centres;
-  std::vector<float> p, probs, values;
-  std::vector<std::uint8_t> observed;
+  GainInputs inputs;
+  std::vector<float> values;
   std::vector<std::uint32_t> pending;
 };
 
@@ -287,24 +287,12 @@ void PanoramaViewGain::valueVoxels(Scratch& scratch) const {
   for (std::uint32_t v : scratch.voxels)
     if (std::isnan(cache.values[v])) scratch.pending.push_back(v);
   if (scratch.pending.empty()) return;
-  const bool semantics = gain_.needsClassProbabilities();
-  const std::size_t k_n = std::size_t(map_.numClasses());
-  const std::size_t n = scratch.pending.size();
-  scratch.p.resize(n);
-  scratch.observed.resize(n);
-  scratch.probs.resize(semantics ? n * k_n : 0);
-  for (std::size_t i = 0; i < n; ++i) {
-    const std::uint32_t v = scratch.pending[i];
-    scratch.p[i] = cache.states[v].p_occupied;
-    scratch.observed[i] = cache.states[v].observed ? 1 : 0;
-    if (semantics)
-      map_.classProbabilities(cache.keys[v], std::span<float>(scratch.probs.data() + i * k_n, k_n));
-  }
-  evaluateGain(gain_, std::span<const float>(scratch.p.data(), n),
-               std::span<const std::uint8_t>(scratch.observed.data(), n),
-               semantics ? scratch.probs.data() : nullptr, int(k_n), map_.coder().resolution(),
-               scratch.values);
-  for (std::size_t i = 0; i < n; ++i) cache.values[scratch.pending[i]] = scratch.values[i];
+  scratch.inputs.clear();
+  for (std::uint32_t v : scratch.pending)
+    scratch.inputs.add(map_, gain_, cache.keys[v], cache.states[v]);
+  scratch.inputs.evaluate(map_, gain_, scratch.values);
+  for (std::size_t i = 0; i < scratch.pending.size(); ++i)
+    cache.values[scratch.pending[i]] = scratch.values[i];
 }
 
 void PanoramaViewGain::evaluate(const Vec3& position, std::span<const double> yaws,

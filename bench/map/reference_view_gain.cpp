@@ -1,4 +1,3 @@
-#include "map/gain_batch.h"
 #include "map/reference_view_gain.h"
 
 #include <algorithm>
@@ -6,27 +5,17 @@
 #include <stdexcept>
 #include <string>
 
+#include "map/gain_batch.h"
 #include "map/voxel_walk.h"
 
 namespace nbv {
 
 double sumGain(const SemanticMap& map, const GainFunction& gain, std::span<const VoxelKey> keys) {
   if (keys.empty()) return 0.0;
-  const bool semantics = gain.needsClassProbabilities();
-  const int k_n = map.numClasses();
-  std::vector<float> p(keys.size()), probs, values(keys.size(), 0.0f);
-  std::vector<std::uint8_t> observed(keys.size());
-  if (semantics) probs.resize(keys.size() * std::size_t(k_n));
-  for (std::size_t i = 0; i < keys.size(); ++i) {
-    const VoxelState s = map.state(keys[i]);
-    p[i] = s.p_occupied;
-    observed[i] = s.observed ? 1 : 0;
-    if (semantics)
-      map.classProbabilities(
-          keys[i], std::span<float>(probs.data() + i * std::size_t(k_n), std::size_t(k_n)));
-  }
-  evaluateGain(gain, p, observed, semantics ? probs.data() : nullptr, k_n, map.coder().resolution(),
-               values);
+  GainInputs in;
+  for (const VoxelKey& key : keys) in.add(map, gain, key, map.state(key));
+  std::vector<float> values;
+  in.evaluate(map, gain, values);
   double sum = 0.0;
   for (float v : values) sum += v;
   return sum;

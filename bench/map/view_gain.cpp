@@ -1,13 +1,13 @@
-#include "map/gain_batch.h"
 #include "map/view_gain.h"
-
-#include "map/voxel_walk.h"
 
 #include <algorithm>
 #include <cmath>
 #include <limits>
 #include <stdexcept>
 #include <string>
+
+#include "map/gain_batch.h"
+#include "map/voxel_walk.h"
 
 namespace nbv {
 namespace {
@@ -171,30 +171,14 @@ void MapViewGain::evaluate(const Vec3& position, std::span<const double> yaws,
     throw std::invalid_argument("MapViewGain::evaluate: " + std::to_string(yaws.size()) +
                                 " yaws but " + std::to_string(gains.size()) + " gain slots");
   thread_local Scratch scratch;
-  thread_local std::vector<float> p_occupied, class_probs, values;
-  thread_local std::vector<std::uint8_t> observed;
-  const bool semantics = gain_.needsClassProbabilities();
-  const int num_classes = map_.numClasses();
-  const double res = map_.coder().resolution();
-
+  thread_local GainInputs in;
+  thread_local std::vector<float> values;
   for (std::size_t y = 0; y < yaws.size(); ++y) {
     collect(position, yaws[y], options, scratch);
-    p_occupied.clear();
-    observed.clear();
-    class_probs.clear();
-    for (const auto& e : scratch.entries) {
-      if (!e.counted) continue;
-      p_occupied.push_back(e.state.p_occupied);
-      observed.push_back(e.state.observed ? 1 : 0);
-      if (semantics) {
-        const std::size_t at = class_probs.size();
-        class_probs.resize(at + std::size_t(num_classes));
-        map_.classProbabilities(
-            e.key, std::span<float>(class_probs.data() + at, std::size_t(num_classes)));
-      }
-    }
-    evaluateGain(gain_, p_occupied, observed, semantics ? class_probs.data() : nullptr,
-                 num_classes, res, values);
+    in.clear();
+    for (const auto& e : scratch.entries)
+      if (e.counted) in.add(map_, gain_, e.key, e.state);
+    in.evaluate(map_, gain_, values);
     double sum = 0.0;
     for (float v : values) sum += v;
     gains[y] = sum;
