@@ -428,24 +428,10 @@ void GridViewGain::collect(const Vec3& position, std::span<const double> yaws,
     const Vec3 d = centre - position;
     const double length = d.norm();
     const Vec3 dir = d / length;
-    int step[3];
-    double t_max[3], t_delta[3];
-    for (int i = 0; i < 3; ++i) {
-      const double lower = double(int(origin_key.k[i]) - KeyCoder::kMaxValue) * res;
-      if (dir[i] > 0.0) {
-        step[i] = 1;
-        t_max[i] = (lower + res - position[i]) / dir[i];
-        t_delta[i] = res / dir[i];
-      } else if (dir[i] < 0.0) {
-        step[i] = -1;
-        t_max[i] = (lower - position[i]) / dir[i];
-        t_delta[i] = -res / dir[i];
-      } else {
-        step[i] = 0;
-        t_max[i] = walk::kInf;
-        t_delta[i] = walk::kInf;
-      }
-    }
+    walk::WalkStart w = walk::walkStart(origin_key, position, dir, res);
+    int* step = w.step;
+    double* t_max = w.t_max;
+    const double* t_delta = w.t_delta;
     // Steps left per axis to the target's voxel (the walk never passes it on an axis; should it,
     // the count goes negative and the walk starts over as lineFree).
     const int lt[3] = {int(target.k[0]) - s.lo.k[0], int(target.k[1]) - s.lo.k[1],

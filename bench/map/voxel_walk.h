@@ -13,6 +13,34 @@ namespace nbv::walk {
 
 inline constexpr double kInf = std::numeric_limits<double>::infinity();
 
+// Where an Amanatides-Woo walk along direction d from o, starting in voxel `key`, crosses its
+// first plane per axis (t_max) and how far apart the planes are (t_delta); step is the key step.
+struct WalkStart {
+  int step[3];
+  double t_max[3], t_delta[3];
+};
+
+inline WalkStart walkStart(const VoxelKey& key, const Vec3& o, const Vec3& d, double res) {
+  WalkStart w;
+  for (int i = 0; i < 3; ++i) {
+    const double lower = double(int(key.k[i]) - KeyCoder::kMaxValue) * res;
+    if (d[i] > 0.0) {
+      w.step[i] = 1;
+      w.t_max[i] = (lower + res - o[i]) / d[i];
+      w.t_delta[i] = res / d[i];
+    } else if (d[i] < 0.0) {
+      w.step[i] = -1;
+      w.t_max[i] = (lower - o[i]) / d[i];
+      w.t_delta[i] = -res / d[i];
+    } else {
+      w.step[i] = 0;
+      w.t_max[i] = kInf;
+      w.t_delta[i] = kInf;
+    }
+  }
+  return w;
+}
+
 // Amanatides-Woo walk over every voxel the segment o + t d, t in [0, length], passes through with
 // a positive length, origin voxel first, end voxel included. visit(key) returns false to stop.
 // Double precision and an inclusive end, unlike the map's OctoMap-faithful traversal for fusion.
@@ -20,25 +48,10 @@ template <typename Visit>
 void ray(const KeyCoder& coder, const Vec3& o, const Vec3& d, double length, Visit&& visit) {
   VoxelKey key;
   if (!coder.key(o, key)) return;
-  const double res = coder.resolution();
-  int step[3];
-  double t_max[3], t_delta[3];
-  for (int i = 0; i < 3; ++i) {
-    const double lower = double(int(key.k[i]) - KeyCoder::kMaxValue) * res;
-    if (d[i] > 0.0) {
-      step[i] = 1;
-      t_max[i] = (lower + res - o[i]) / d[i];
-      t_delta[i] = res / d[i];
-    } else if (d[i] < 0.0) {
-      step[i] = -1;
-      t_max[i] = (lower - o[i]) / d[i];
-      t_delta[i] = -res / d[i];
-    } else {
-      step[i] = 0;
-      t_max[i] = kInf;
-      t_delta[i] = kInf;
-    }
-  }
+  WalkStart w = walkStart(key, o, d, coder.resolution());
+  int* step = w.step;
+  double* t_max = w.t_max;
+  const double* t_delta = w.t_delta;
   while (visit(key)) {
     const int dim =
         t_max[0] < t_max[1] ? (t_max[0] < t_max[2] ? 0 : 2) : (t_max[1] < t_max[2] ? 1 : 2);
