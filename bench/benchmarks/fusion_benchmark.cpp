@@ -302,7 +302,8 @@ void report() {
               s.scene_path.c_str(), s.scans.size(), s.points, double(s.points) / scans);
   for (const char* n : {"octomap_exact", "octomap_discretized", "ours_hornung_serial",
                         "ours_hornung_rays", "ours_hornung_bundles", "ours_hornung_1thread",
-                        "ours_hornung", "ours_gaussian_k5", "ours_hornung_fast"})
+                        "ours_hornung", "ours_gaussian_k5", "ours_hornung_fast",
+                        "ours_hornung_fast_1thread"})
     std::printf("%-20s %8.2f ms/scan %8.2f Mpoints/s\n", n, 1e3 * get(n) / scans,
                 double(s.points) / get(n) / 1e6);
   std::printf("phases, ms/scan: endpoints rays traverse free_update hit_update\n");
@@ -417,7 +418,8 @@ int main(int argc, char** argv) {
                   {"ours_hornung_1thread", false, true, Traversal::kProjective, 1, false},
                   {"ours_hornung", false, true, Traversal::kProjective, 0, false},
                   {"ours_gaussian_k5", true, true, Traversal::kProjective, 0, false},
-                  {"ours_hornung_fast", false, true, Traversal::kProjective, 0, true}};
+                  {"ours_hornung_fast", false, true, Traversal::kProjective, 0, true},
+                  {"ours_hornung_fast_1thread", false, true, Traversal::kProjective, 1, true}};
   for (const auto& v : variants)
     benchmark::RegisterBenchmark(v.name, nbv::BM_Ours, v.name, v.gaussian, v.parallel, v.traversal,
                                  v.threads, v.fast)

@@ -435,14 +435,22 @@ class BlockDecider {
   // exact rule.
   bool voxelVisited(const int key[3], const BoxView& b) {
     ++counters.voxel_tests;
-    Point2 poly[40];
-    const int n = clippedHull(b, v_.width + kPixelMargin, v_.height + kPixelMargin, poly);
-    if (n == 0) return false;
     Search q;
-    q.n = n;
     q.reach = float(b.exit_min * (1.0 - kRelative) - kAbsolute);
     q.beyond = b.d_max * (1.0 + kRelative) + kAbsolute;
     for (int a = 0; a < 3; ++a) q.delta[a] = key[a] - v_.origin_key[a];
+    // The rays of the cell under the mean of the projected corners (a point of the projection)
+    // usually settle it, before the projection's outline is built: any ray that visits the voxel
+    // proves it visited.
+    Point2 mean{0.0, 0.0};
+    for (int i = 0; i < b.count; ++i) mean.x += b.points[i].x, mean.y += b.points[i].y;
+    const int cx = std::clamp(int(std::floor(mean.x / b.count)), 0, v_.width - 1);
+    const int cy = std::clamp(int(std::floor(mean.y / b.count)), 0, v_.height - 1);
+    if (cellRays(q, std::size_t(cy) * v_.width + cx)) return true;
+    Point2 poly[40];
+    const int n = clippedHull(b, v_.width + kPixelMargin, v_.height + kPixelMargin, poly);
+    if (n == 0) return false;
+    q.n = n;
     q.x_lo = q.y_lo = 1e300, q.x_hi = q.y_hi = -1e300;
     for (int i = 0; i < n; ++i) {
       q.x_lo = std::min(q.x_lo, poly[i].x), q.x_hi = std::max(q.x_hi, poly[i].x);
@@ -459,12 +467,6 @@ class BlockDecider {
     const int r0 = std::max(0, int(std::floor(q.y_lo - kPixelMargin)));
     const int r1 = std::min(v_.height - 1, int(std::floor(q.y_hi + kPixelMargin)));
     if (c0 > c1 || r0 > r1) return false;
-    // The ray through the projection's centroid usually settles it.
-    Point2 centroid{0.0, 0.0};
-    for (int i = 0; i < n; ++i) centroid.x += poly[i].x / n, centroid.y += poly[i].y / n;
-    const int cx = std::clamp(int(std::floor(centroid.x)), 0, v_.width - 1);
-    const int cy = std::clamp(int(std::floor(centroid.y)), 0, v_.height - 1);
-    if (cellRays(q, std::size_t(cy) * v_.width + cx)) return true;
     // Breadth first through the pyramid, so a tile inside the projection is found at the coarsest
     // level before any cell is opened.
     int l = 0;

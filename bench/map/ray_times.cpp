@@ -15,50 +15,65 @@ namespace nbv {
 void endKeys(const Eigen::Vector3f* ends, std::size_t m, double inverse, double margin,
              std::int32_t (&key)[3][kRayChunk], std::uint8_t* flags) {
   std::fill(flags, flags + m, std::uint8_t(0));
-  for (int k = 0; k < 3; ++k) {
-    std::size_t j = 0;
+  // The definition (KeyCoder::key's double arithmetic), for one coordinate.
+  auto exact = [&](std::size_t j, int k) {
+    const double f = inverse * double(ends[j][k]);
+    if (!(std::fabs(f) < 1e9)) {
+      flags[j] |= kEndOffKeys;
+      key[k][j] = 0;
+      return;
+    }
+    const double whole = std::floor(f);
+    const int v = int(whole) + KeyCoder::kMaxValue;
+    key[k][j] = v;
+    if (v < 0 || v >= 2 * KeyCoder::kMaxValue) flags[j] |= kEndOffKeys;
+    const double fraction = f - whole;
+    if (fraction < margin || fraction > 1.0 - margin) flags[j] |= kEndNearFace;
+  };
+  std::size_t vectorised = 0;
 #if defined(__SSE2__)
-    const __m128d inv = _mm_set1_pd(inverse), limit = _mm_set1_pd(1e9), one = _mm_set1_pd(1.0);
-    const __m128d lo = _mm_set1_pd(margin), hi = _mm_set1_pd(1.0 - margin);
-    const __m128d abs_mask = _mm_castsi128_pd(_mm_set1_epi64x(0x7fffffffffffffffLL));
-    for (; j + 2 <= m; j += 2) {
-      const __m128d f = _mm_mul_pd(inv, _mm_set_pd(double(ends[j + 1][k]), double(ends[j][k])));
-      // |f| < 1e9 (false for NaN): the truncation below is then exact and in int32 range.
-      const int finite = _mm_movemask_pd(_mm_cmplt_pd(_mm_and_pd(f, abs_mask), limit));
-      const __m128i t = _mm_cvttpd_epi32(f);
-      __m128d whole = _mm_cvtepi32_pd(t);
-      const __m128d above = _mm_cmpgt_pd(whole, f);  // truncated up (negative f): floor is one less
-      whole = _mm_sub_pd(whole, _mm_and_pd(above, one));
-      const int down = _mm_movemask_pd(above);
-      const __m128d fraction = _mm_sub_pd(f, whole);
-      const int face =
-          _mm_movemask_pd(_mm_or_pd(_mm_cmplt_pd(fraction, lo), _mm_cmpgt_pd(fraction, hi)));
-      alignas(16) std::int32_t truncated[4];
-      _mm_store_si128(reinterpret_cast<__m128i*>(truncated), t);
-      for (int h = 0; h < 2; ++h) {
-        const std::int32_t v = truncated[h] - ((down >> h) & 1) + KeyCoder::kMaxValue;
-        key[k][j + h] = v;
-        if (!((finite >> h) & 1) || v < 0 || v >= 2 * KeyCoder::kMaxValue)
-          flags[j + h] |= kEndOffKeys;
-        if ((face >> h) & 1) flags[j + h] |= kEndNearFace;
+  // Four at a time in float, exact where it is safe: with |y| < kFloatSpan the float product y
+  // lies within 0.005 of the double one, so when y is at least kBand from an integer both have
+  // the same floor, and the point lies farther than `margin` from a face on that axis. Coordinates
+  // nearer an integer, larger, or not finite take the definition.
+  constexpr float kBand = 0.01f, kFloatSpan = 40000.0f;
+  if (margin < double(kBand)) {
+    vectorised = m & ~std::size_t(3);
+    float coordinate[3][kRayChunk];
+    for (std::size_t j = 0; j < vectorised; ++j)
+      for (int k = 0; k < 3; ++k) coordinate[k][j] = ends[j][k];
+    const __m128 inv = _mm_set1_ps(float(inverse)), one = _mm_set1_ps(1.0f);
+    const __m128 band_lo = _mm_set1_ps(kBand), band_hi = _mm_set1_ps(1.0f - kBand);
+    const __m128 span = _mm_set1_ps(kFloatSpan);
+    const __m128 abs_mask = _mm_castsi128_ps(_mm_set1_epi32(0x7fffffff));
+    const __m128i offset = _mm_set1_epi32(KeyCoder::kMaxValue);
+    const __m128i below = _mm_set1_epi32(-1), top = _mm_set1_epi32(2 * KeyCoder::kMaxValue);
+    for (int k = 0; k < 3; ++k)
+      for (std::size_t j = 0; j < vectorised; j += 4) {
+        const __m128 y = _mm_mul_ps(inv, _mm_loadu_ps(&coordinate[k][j]));
+        const __m128 small = _mm_cmplt_ps(_mm_and_ps(y, abs_mask), span);  // false for NaN
+        const __m128i t = _mm_cvttps_epi32(y);
+        const __m128 truncated = _mm_cvtepi32_ps(t);
+        const __m128 above = _mm_cmpgt_ps(truncated, y);  // truncated up: floor is one less
+        const __m128 fraction = _mm_sub_ps(y, _mm_sub_ps(truncated, _mm_and_ps(above, one)));
+        const __m128 safe = _mm_and_ps(
+            small, _mm_and_ps(_mm_cmpge_ps(fraction, band_lo), _mm_cmple_ps(fraction, band_hi)));
+        const __m128i v = _mm_add_epi32(_mm_add_epi32(t, _mm_castps_si128(above)), offset);
+        _mm_storeu_si128(reinterpret_cast<__m128i*>(&key[k][j]), v);
+        const int on_keys = _mm_movemask_ps(
+            _mm_castsi128_ps(_mm_and_si128(_mm_cmpgt_epi32(v, below), _mm_cmplt_epi32(v, top))));
+        const int safe_lanes = _mm_movemask_ps(safe);
+        for (int h = 0; h < 4; ++h) {
+          if (!((safe_lanes >> h) & 1))
+            exact(j + std::size_t(h), k);
+          else if (!((on_keys >> h) & 1))
+            flags[j + std::size_t(h)] |= kEndOffKeys;
+        }
       }
-    }
-#endif
-    for (; j < m; ++j) {
-      const double f = inverse * double(ends[j][k]);
-      if (!(std::fabs(f) < 1e9)) {
-        flags[j] |= kEndOffKeys;
-        key[k][j] = 0;
-        continue;
-      }
-      const double whole = std::floor(f);
-      const int v = int(whole) + KeyCoder::kMaxValue;
-      key[k][j] = v;
-      if (v < 0 || v >= 2 * KeyCoder::kMaxValue) flags[j] |= kEndOffKeys;
-      const double fraction = f - whole;
-      if (fraction < margin || fraction > 1.0 - margin) flags[j] |= kEndNearFace;
-    }
   }
+#endif
+  for (int k = 0; k < 3; ++k)
+    for (std::size_t j = vectorised; j < m; ++j) exact(j, k);
 }
 
 bool prepareRays(const KeyCoder& coder, const Eigen::Vector3f& origin,

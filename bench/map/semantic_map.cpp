@@ -100,10 +100,8 @@ struct SemanticMap::Storage {
   std::vector<double> hit_sum;
   std::vector<std::uint32_t> hit_count;
   std::vector<double> prob_sum;       // endpoints.size() × K
-  std::vector<Eigen::Vector3f> ends;  // where each ray's free part ends
+  std::vector<Eigen::Vector3f> ends;  // where the free part of each free-carving ray ends
   std::vector<std::uint8_t> in_range;
-  std::vector<Eigen::Vector3f> free_ends;  // with ScanInput::free_rays: their ends and in_range
-  std::vector<std::uint8_t> free_in_range;
   MarkGrid grid;
   BundleScratch bundles;
   ProjectiveScratch projective;
@@ -225,51 +223,54 @@ void SemanticMap::insertScan(const ScanInput& scan, const InverseModel& model) {
   st.hit_sum.clear();
   st.hit_count.clear();
   st.prob_sum.clear();
-  st.ends.resize(n);
 
-  // Where each ray's free part ends: its end point, or OctoMap's cut point when it is farther than
-  // max_range (direction = (p - origin).normalized(); end = origin + direction * float(maxrange)).
-  st.in_range.resize(n);
+  // OctoMap's range test (computeUpdate: (p - origin).norm() <= maxrange, the norm's sum in float).
+  // Squared norms clear of max_range^2 by a relative 1e-9 are decided without the square root;
+  // the rest take OctoMap's arithmetic.
+  const double sure_in = max_range * max_range * (1.0 - 1e-9);
+  const double sure_out = max_range * max_range * (1.0 + 1e-9);
+  auto in_range = [&](const Eigen::Vector3f& p) {
+    if (max_range < 0.0) return true;
+    const float dx = p[0] - origin[0], dy = p[1] - origin[1], dz = p[2] - origin[2];
+    const double norm2 = double(dx * dx + dy * dy + dz * dz);
+    if (norm2 < sure_in) return true;
+    if (norm2 > sure_out) return false;
+    return std::sqrt(norm2) <= max_range;
+  };
+  // Where the free part of the rays that carve free space ends: the end point, or OctoMap's cut
+  // point when it is farther than max_range (direction = (p - origin).normalized();
+  // end = origin + direction * float(maxrange)). All rays, or the listed ones (ScanInput::
+  // free_rays), so the endpoint pass below tests the range of every return itself.
+  const std::size_t m = scan.free_rays.empty() ? n : scan.free_rays.size();
+  st.ends.resize(m);
+  st.in_range.resize(m);
   auto cut_rays = [&](std::size_t first, std::size_t last) {
-    for (std::size_t i = first; i < last; ++i) {
-      const Eigen::Vector3f& p = scan.endpoints[i];
-      const float dx = p[0] - origin[0], dy = p[1] - origin[1], dz = p[2] - origin[2];
-      const double range = std::sqrt(double(dx * dx + dy * dy + dz * dz));
-      st.in_range[i] = max_range < 0.0 || range <= max_range;
-      if (st.in_range[i]) {
-        st.ends[i] = p;
+    for (std::size_t j = first; j < last; ++j) {
+      const Eigen::Vector3f& p = scan.endpoints[scan.free_rays.empty() ? j : scan.free_rays[j]];
+      st.in_range[j] = in_range(p);
+      if (st.in_range[j]) {
+        st.ends[j] = p;
         continue;
       }
       Eigen::Vector3f d = p - origin;
       const double len = std::sqrt(double(d[0] * d[0] + d[1] * d[1] + d[2] * d[2]));
       if (len > 0) d /= float(len);
       const float r = float(max_range);
-      st.ends[i] =
+      st.ends[j] =
           Eigen::Vector3f(origin[0] + d[0] * r, origin[1] + d[1] * r, origin[2] + d[2] * r);
     }
   };
   const bool fast = config_.parallel_fusion && max_range >= 0.0;
+  const Clock::time_point t_cut = Clock::now();
   if (fast)
     tbb::parallel_for(
-        tbb::blocked_range<std::size_t>(0, n, 8192),
+        tbb::blocked_range<std::size_t>(0, m, 8192),
         [&](const tbb::blocked_range<std::size_t>& r) { cut_rays(r.begin(), r.end()); });
   else
-    cut_rays(0, n);
-
-  // The rays that carve free space: all, or the listed ones (gathered once for every path).
-  std::span<const Eigen::Vector3f> free_ends = st.ends;
-  std::span<const std::uint8_t> free_in_range = st.in_range;
-  if (!scan.free_rays.empty()) {
-    const std::size_t m = scan.free_rays.size();
-    st.free_ends.resize(m);
-    st.free_in_range.resize(m);
-    for (std::size_t j = 0; j < m; ++j) {
-      st.free_ends[j] = st.ends[scan.free_rays[j]];
-      st.free_in_range[j] = st.in_range[scan.free_rays[j]];
-    }
-    free_ends = st.free_ends;
-    free_in_range = st.free_in_range;
-  }
+    cut_rays(0, m);
+  st.profile.endpoints += seconds(t_cut, Clock::now());
+  const std::span<const Eigen::Vector3f> free_ends = st.ends;
+  const std::span<const std::uint8_t> free_in_range = st.in_range;
 
   // Pass 1: endpoint voxels of in-range rays, with their accumulated hit and class updates, in ray
   // order (so sums round the same on every path). Stamping endpoints first lets pass 2 tell free
@@ -288,7 +289,7 @@ void SemanticMap::insertScan(const ScanInput& scan, const InverseModel& model) {
       const std::size_t j = i % kRayChunk;
       if (j == 0)  // the next chunk's keys (KeyCoder::key, vectorised)
         endKeys(scan.endpoints.data() + i, std::min(kRayChunk, n - i), inverse, 0.0, keys, flags);
-      if (!st.in_range[i] || (flags[j] & kEndOffKeys)) continue;
+      if ((flags[j] & kEndOffKeys) || !in_range(scan.endpoints[i])) continue;
       VoxelKey key;
       for (int a = 0; a < 3; ++a) key.k[a] = std::uint16_t(keys[a][j]);
       std::uint32_t slot;

@@ -1,0 +1,81 @@
+// endKeys (ray_times.h), the vectorised end-key pass of the fusion paths, against KeyCoder::key
+// and the scalar definition of its flags, on random points, voxel faces and corners, negative
+// coordinates, the edges of the key space, and values that are not finite.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <limits>
+#include <random>
+#include <vector>
+
+#include "map/ray_times.h"
+#include "map/voxel_key.h"
+
+namespace nbv {
+namespace {
+
+void expectLikeKeyCoder(const std::vector<Eigen::Vector3f>& points, double resolution,
+                        double margin) {
+  const KeyCoder coder(resolution);
+  const double inverse = 1.0 / resolution;
+  for (std::size_t first = 0; first < points.size(); first += kRayChunk) {
+    const std::size_t m = std::min(kRayChunk, points.size() - first);
+    std::int32_t keys[3][kRayChunk];
+    std::uint8_t flags[kRayChunk];
+    endKeys(points.data() + first, m, inverse, margin, keys, flags);
+    for (std::size_t j = 0; j < m; ++j) {
+      const Eigen::Vector3f& p = points[first + j];
+      VoxelKey key;
+      const bool on_keys = coder.key(p.cast<double>(), key);
+      ASSERT_EQ(on_keys, !(flags[j] & kEndOffKeys)) << "point " << p.transpose();
+      bool near_face = false;
+      for (int a = 0; a < 3; ++a) {
+        const double f = inverse * double(p[a]);
+        if (std::isfinite(f)) {
+          const double fraction = f - std::floor(f);
+          near_face = near_face || fraction < margin || fraction > 1.0 - margin;
+        }
+        if (on_keys) {
+          ASSERT_EQ(keys[a][j], int(key.k[a])) << "axis " << a << " " << p.transpose();
+        }
+      }
+      if (on_keys) {
+        ASSERT_EQ(near_face, bool(flags[j] & kEndNearFace)) << p.transpose();
+      }
+    }
+  }
+}
+
+TEST(EndKeys, EqualKeyCoderOnRandomPoints) {
+  std::mt19937 rng(5);
+  std::uniform_real_distribution<float> u(-200.0f, 200.0f);
+  std::vector<Eigen::Vector3f> points;
+  for (int i = 0; i < 5001; ++i) points.emplace_back(u(rng), u(rng), u(rng));  // odd: scalar tail
+  for (double res : {0.4, 0.1, 0.3, 1.0}) expectLikeKeyCoder(points, res, 2.5e-4);
+}
+
+TEST(EndKeys, EqualKeyCoderOnFacesCornersAndTheKeySpaceEdges) {
+  std::vector<Eigen::Vector3f> points;
+  const float res = 0.4f;
+  for (int k = -40; k <= 40; ++k)
+    for (float eps : {0.0f, 1e-6f, -1e-6f, 1e-4f, -1e-4f, 0.2f}) {
+      const float x = float(k) * res + eps;
+      points.emplace_back(x, -x, x);
+      points.emplace_back(std::nextafter(x, 1e9f), std::nextafter(x, -1e9f), 0.0f);
+    }
+  const float edge = 32768.0f * res;
+  for (float x : {edge, -edge, std::nextafter(edge, 0.0f), std::nextafter(-edge, 0.0f),
+                  std::nextafter(-edge, -1e9f), 1e12f, -1e12f, 3e38f})
+    points.emplace_back(x, 1.0f, -1.0f);
+  const float inf = std::numeric_limits<float>::infinity();
+  const float nan = std::numeric_limits<float>::quiet_NaN();
+  for (float x : {inf, -inf, nan}) {
+    points.emplace_back(x, 0.5f, 0.5f);
+    points.emplace_back(0.5f, 0.5f, x);
+  }
+  expectLikeKeyCoder(points, 0.4, 2.5e-4);
+  expectLikeKeyCoder(points, 0.4, 0.0);
+}
+
+}  // namespace
+}  // namespace nbv
