@@ -76,6 +76,40 @@ void endKeys(const Eigen::Vector3f* ends, std::size_t m, double inverse, double 
     for (std::size_t j = vectorised; j < m; ++j) exact(j, k);
 }
 
+void inRangeChunk(const Eigen::Vector3f* ends, std::size_t m, const Eigen::Vector3f& origin,
+                  double max_range, std::uint8_t* in) {
+  if (max_range < 0.0) {
+    std::fill(in, in + m, std::uint8_t(1));
+    return;
+  }
+  std::size_t j = 0;
+#if defined(__SSE2__)
+  // Float bounds strictly inside the band (1 -+ 1e-6) max_range^2: below the first the root is
+  // surely at most max_range, above the second surely more.
+  const double square = max_range * max_range;
+  const float sure_in = std::nextafter(float(square * (1.0 - 1e-6)), 0.0f);
+  const float sure_out = std::nextafter(float(square * (1.0 + 1e-6)), HUGE_VALF);
+  const __m128 below = _mm_set1_ps(sure_in), above = _mm_set1_ps(sure_out);
+  const __m128 ox = _mm_set1_ps(origin[0]), oy = _mm_set1_ps(origin[1]), oz = _mm_set1_ps(origin[2]);
+  for (; j + 4 <= m; j += 4) {
+    const Eigen::Vector3f* p = ends + j;
+    const __m128 dx = _mm_sub_ps(_mm_set_ps(p[3][0], p[2][0], p[1][0], p[0][0]), ox);
+    const __m128 dy = _mm_sub_ps(_mm_set_ps(p[3][1], p[2][1], p[1][1], p[0][1]), oy);
+    const __m128 dz = _mm_sub_ps(_mm_set_ps(p[3][2], p[2][2], p[1][2], p[0][2]), oz);
+    // (dx dx + dy dy) + dz dz, in inRange's order.
+    const __m128 norm2 =
+        _mm_add_ps(_mm_add_ps(_mm_mul_ps(dx, dx), _mm_mul_ps(dy, dy)), _mm_mul_ps(dz, dz));
+    const int sure = _mm_movemask_ps(_mm_cmplt_ps(norm2, below));
+    const int out = _mm_movemask_ps(_mm_cmpgt_ps(norm2, above));  // false for NaN
+    for (int h = 0; h < 4; ++h)
+      in[j + std::size_t(h)] = (sure >> h) & 1 ? 1
+                               : (out >> h) & 1 ? 0
+                                                : std::uint8_t(inRange(p[h], origin, max_range));
+  }
+#endif
+  for (; j < m; ++j) in[j] = inRange(ends[j], origin, max_range);
+}
+
 bool prepareRays(const KeyCoder& coder, const Eigen::Vector3f& origin,
                  std::span<const Eigen::Vector3f> ends, PreparedRays& rays, bool times,
                  RayChunkVisitor* visitor) {

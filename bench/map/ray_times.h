@@ -18,6 +18,7 @@
 #include <Eigen/Core>
 #include <algorithm>
 #include <array>
+#include <cmath>
 #include <cstdint>
 #include <limits>
 #include <span>
@@ -82,6 +83,19 @@ constexpr std::size_t kRayChunk = 256;
 constexpr std::uint8_t kEndOffKeys = 1, kEndNearFace = 2;
 void endKeys(const Eigen::Vector3f* ends, std::size_t m, double inverse, double margin,
              std::int32_t (&key)[3][kRayChunk], std::uint8_t* flags);
+
+// OctoMap's range test (computeUpdate: (p - origin).norm() <= max_range; the squared norm summed
+// in float, its root in double); every point is in range when max_range < 0.
+inline bool inRange(const Eigen::Vector3f& p, const Eigen::Vector3f& origin, double max_range) {
+  if (max_range < 0.0) return true;
+  const float dx = p[0] - origin[0], dy = p[1] - origin[1], dz = p[2] - origin[2];
+  return std::sqrt(double(dx * dx + dy * dy + dz * dz)) <= max_range;
+}
+
+// inRange for up to kRayChunk points (in[j] = 1 when in range): four at a time in SSE, the root
+// taken only for squared norms within a relative 1e-6 of max_range^2, so bit for bit inRange.
+void inRangeChunk(const Eigen::Vector3f* ends, std::size_t m, const Eigen::Vector3f& origin,
+                  double max_range, std::uint8_t* in);
 
 // Sees each chunk of rays [first, first + count) right after prepareRays has filled their entries,
 // on the thread that did (chunks run in parallel), with their float directions dir[axis][j] for

@@ -224,19 +224,6 @@ void SemanticMap::insertScan(const ScanInput& scan, const InverseModel& model) {
   st.hit_count.clear();
   st.prob_sum.clear();
 
-  // OctoMap's range test (computeUpdate: (p - origin).norm() <= maxrange, the norm's sum in float).
-  // Squared norms clear of max_range^2 by a relative 1e-9 are decided without the square root;
-  // the rest take OctoMap's arithmetic.
-  const double sure_in = max_range * max_range * (1.0 - 1e-9);
-  const double sure_out = max_range * max_range * (1.0 + 1e-9);
-  auto in_range = [&](const Eigen::Vector3f& p) {
-    if (max_range < 0.0) return true;
-    const float dx = p[0] - origin[0], dy = p[1] - origin[1], dz = p[2] - origin[2];
-    const double norm2 = double(dx * dx + dy * dy + dz * dz);
-    if (norm2 < sure_in) return true;
-    if (norm2 > sure_out) return false;
-    return std::sqrt(norm2) <= max_range;
-  };
   // Where the free part of the rays that carve free space ends: the end point, or OctoMap's cut
   // point when it is farther than max_range (direction = (p - origin).normalized();
   // end = origin + direction * float(maxrange)). All rays, or the listed ones (ScanInput::
@@ -245,9 +232,13 @@ void SemanticMap::insertScan(const ScanInput& scan, const InverseModel& model) {
   st.ends.resize(m);
   st.in_range.resize(m);
   auto cut_rays = [&](std::size_t first, std::size_t last) {
+    if (scan.free_rays.empty())  // contiguous: the range tests a chunk at a time
+      for (std::size_t c = first; c < last; c += kRayChunk)
+        inRangeChunk(scan.endpoints.data() + c, std::min(kRayChunk, last - c), origin, max_range,
+                     st.in_range.data() + c);
     for (std::size_t j = first; j < last; ++j) {
       const Eigen::Vector3f& p = scan.endpoints[scan.free_rays.empty() ? j : scan.free_rays[j]];
-      st.in_range[j] = in_range(p);
+      if (!scan.free_rays.empty()) st.in_range[j] = inRange(p, origin, max_range);
       if (st.in_range[j]) {
         st.ends[j] = p;
         continue;
@@ -284,12 +275,15 @@ void SemanticMap::insertScan(const ScanInput& scan, const InverseModel& model) {
     VoxelBlock* block = nullptr;
     const double inverse = 1.0 / coder_.resolution();
     std::int32_t keys[3][kRayChunk];
-    std::uint8_t flags[kRayChunk];
+    std::uint8_t flags[kRayChunk], in[kRayChunk];
     for (std::size_t i = 0; i < n; ++i) {
       const std::size_t j = i % kRayChunk;
-      if (j == 0)  // the next chunk's keys (KeyCoder::key, vectorised)
-        endKeys(scan.endpoints.data() + i, std::min(kRayChunk, n - i), inverse, 0.0, keys, flags);
-      if ((flags[j] & kEndOffKeys) || !in_range(scan.endpoints[i])) continue;
+      if (j == 0) {  // the next chunk's keys and range tests (vectorised)
+        const std::size_t count = std::min(kRayChunk, n - i);
+        endKeys(scan.endpoints.data() + i, count, inverse, 0.0, keys, flags);
+        inRangeChunk(scan.endpoints.data() + i, count, origin, max_range, in);
+      }
+      if ((flags[j] & kEndOffKeys) || !in[j]) continue;
       VoxelKey key;
       for (int a = 0; a < 3; ++a) key.k[a] = std::uint16_t(keys[a][j]);
       std::uint32_t slot;

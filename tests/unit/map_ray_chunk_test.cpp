@@ -1,6 +1,7 @@
-// endKeys (ray_times.h), the vectorised end-key pass of the fusion paths, against KeyCoder::key
-// and the scalar definition of its flags, on random points, voxel faces and corners, negative
-// coordinates, the edges of the key space, and values that are not finite.
+// The vectorised per-chunk passes of the fusion paths (ray_times.h) against their definitions:
+// endKeys against KeyCoder::key and the scalar rule of its flags (random points, voxel faces and
+// corners, negative coordinates, the edges of the key space, values that are not finite), and
+// inRangeChunk against inRange (points on, just inside and just outside the max range).
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -75,6 +76,44 @@ TEST(EndKeys, EqualKeyCoderOnFacesCornersAndTheKeySpaceEdges) {
   }
   expectLikeKeyCoder(points, 0.4, 2.5e-4);
   expectLikeKeyCoder(points, 0.4, 0.0);
+}
+
+TEST(InRangeChunk, EqualsInRangeAtTheMaxRange) {
+  const Eigen::Vector3f origin(1.3f, -2.1f, 4.05f);
+  std::mt19937 rng(11);
+  std::uniform_real_distribution<float> u(-1.0f, 1.0f);
+  std::vector<Eigen::Vector3f> points;
+  for (double max_range : {20.0, 7.5, 0.4}) {
+    points.clear();
+    for (int i = 0; i < 3001; ++i) {
+      Eigen::Vector3f d(u(rng), u(rng), u(rng));
+      if (d.norm() < 1e-3f) continue;
+      d.normalize();
+      // On the sphere, a few float steps either side, and well inside and outside.
+      const float r = float(max_range) * (i % 4 == 0 ? 0.5f : i % 4 == 1 ? 1.5f : 1.0f);
+      Eigen::Vector3f p = origin + d * r;
+      for (int s = 0; s < (i % 7); ++s) p[i % 3] = std::nextafter(p[i % 3], (i & 8) ? 1e9f : -1e9f);
+      points.push_back(p);
+    }
+    points.push_back(Eigen::Vector3f(std::numeric_limits<float>::quiet_NaN(), 0.0f, 0.0f));
+    points.push_back(Eigen::Vector3f(std::numeric_limits<float>::infinity(), 0.0f, 0.0f));
+    points.push_back(origin);
+    std::size_t inside = 0, outside = 0;
+    for (double range : {max_range, -1.0}) {
+      for (std::size_t first = 0; first < points.size(); first += kRayChunk) {
+        const std::size_t m = std::min(kRayChunk, points.size() - first);
+        std::uint8_t in[kRayChunk];
+        inRangeChunk(points.data() + first, m, origin, range, in);
+        for (std::size_t j = 0; j < m; ++j) {
+          const bool expected = inRange(points[first + j], origin, range);
+          ASSERT_EQ(bool(in[j]), expected) << points[first + j].transpose() << " range " << range;
+          (expected ? inside : outside) += range > 0.0;
+        }
+      }
+    }
+    EXPECT_GT(inside, 1000u);  // both sides of the sphere are exercised
+    EXPECT_GT(outside, 1000u);
+  }
 }
 
 }  // namespace
