@@ -8,9 +8,11 @@
 // seeded random positions in the workspace that are not occupied, each with 8 quantized yaws.
 // Reported over all 200 poses: median relative error of the gain per (pose, yaw), the share of
 // poses whose best yaw is strictly the same (and, labelled as such, the share counting 1 % ties),
-// the CPU time per pose (all 8 yaws) of each evaluator, the grid's work counters, and
+// the CPU time per pose (all 8 yaws) of each evaluator, the grid's work counters, for the grid as
+// the planner uses it and with exact rays in between (GridVisibility::rays()), and
 //   ratio gain_vs_reference <reference CPU time / grid CPU time> (Bircher gain)
-//   ratio gain_vs_reference_semantic (semantic gain, vessel_bias).
+//   ratio gain_vs_reference_semantic (semantic gain, vessel_bias)
+//   ratio gain_rays_vs_reference(_semantic) (the grid with exact rays).
 // `--quick` (or NBV_BENCH_QUICK=1) shortens the Google Benchmark part only.
 #include <benchmark/benchmark.h>
 
@@ -86,70 +88,100 @@ BENCHMARK(BM_reference)->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond);
 
 using bench_timing::threadCpuSeconds;
 
+// One evaluator's accuracy against the reference over the poses, and its CPU and wall time.
+struct Accuracy {
+  std::vector<double> errors;  // relative, per (pose, yaw) with a positive reference gain
+  double signed_sum = 0.0;
+  int same_best = 0, same_or_tie = 0, poses = 0;
+  double cpu = 0.0, wall = 0.0;
+  GridViewGainStats work{};
+
+  void add(const std::vector<double>& a, const std::vector<double>& b) {
+    const double top = *std::max_element(b.begin(), b.end());
+    if (!(top > 0.0)) return;
+    ++poses;
+    for (std::size_t y = 0; y < b.size(); ++y)
+      if (b[y] > 0.0) {
+        errors.push_back(std::abs(a[y] - b[y]) / b[y]);
+        signed_sum += (a[y] - b[y]) / b[y];
+      }
+    const auto best = [](const std::vector<double>& v) {
+      return std::max_element(v.begin(), v.end()) - v.begin();
+    };
+    if (best(a) == best(b)) ++same_best;
+    if (best(a) == best(b) || b[std::size_t(best(a))] >= 0.99 * top) ++same_or_tie;
+  }
+  void print(std::size_t n) {
+    std::sort(errors.begin(), errors.end());
+    const double median = errors.empty() ? 0.0 : errors[errors.size() / 2];
+    const double p90 = errors.empty() ? 0.0 : errors[errors.size() * 9 / 10];
+    const double mean = signed_sum / double(std::max<std::size_t>(1, errors.size()));
+    const double per = 1.0 / double(std::max<std::size_t>(1, n));
+    std::printf("  median relative gain error %.4f (p90 %.4f, mean signed %+.4f)\n", median, p90,
+                mean);
+    std::printf(
+        "  best yaw the same in %.1f %% of %d poses (strictly the same yaw; %.1f %% counting a "
+        "yaw whose reference gain is within 1 %% of the best as the same)\n",
+        100.0 * same_best / std::max(1, poses), poses, 100.0 * same_or_tie / std::max(1, poses));
+    std::printf(
+        "  %.3f ms/pose (CPU), wall %.3f; per pose: %.0f voxels in range, %.0f in view and worth "
+        "> 0, %.0f exact rays, %.0f counted, %.0f newly valued, %.1f bricks read\n",
+        1e3 * cpu * per, 1e3 * wall * per, double(work.cells) * per, double(work.in_view) * per,
+        double(work.rays) * per, double(work.visible) * per, double(work.valued) * per,
+        double(work.bricks_filled) * per);
+  }
+};
+
 // Accuracy and the same-run ratio over all 200 poses (quick mode too: the reference's 200 poses
-// take a few seconds). Times are this thread's CPU time, so other processes on a busy machine
-// inflate both evaluators alike; wall time is printed beside it.
+// take a few seconds), for the grid evaluator as the planner uses it (soft weights) and, as a
+// record of that trade, with exact rays in between (GridVisibility::rays()). Times are this
+// thread's CPU time, so other processes on a busy machine inflate all evaluators alike; wall time
+// is printed beside it.
 void report() {
   Setup& s = setup();
   using Clock = std::chrono::steady_clock;
   for (int which = 0; which < 2; ++which) {
     const GainFunction& g = which ? static_cast<const GainFunction&>(s.semantic) : s.bircher;
     const char* name = which ? "semantic(vessel_bias)" : "bircher";
-    GridViewGain fast(*s.map, s.rig, g, s.workspace, kGainRange);
-    ReferenceViewGain reference(*s.map, s.rig, g, s.workspace, kGainRange);
+    const GridViewGain fast(*s.map, s.rig, g, s.workspace, kGainRange);
+    const GridViewGain rays(*s.map, s.rig, g, s.workspace, kGainRange, GridVisibility::rays());
+    const ReferenceViewGain reference(*s.map, s.rig, g, s.workspace, kGainRange);
     const std::size_t n = s.positions.size();
-    std::vector<double> errors;
-    int same_best = 0, same_or_tie = 0, poses = 0;
-    double t_fast = 0, t_ref = 0, w_fast = 0, w_ref = 0;
-    GridViewGainStats sum{};
-    std::vector<double> a(s.yaws.size()), b(s.yaws.size());
-    for (std::size_t i = 0; i < n; ++i) {
+    Accuracy acc_fast, acc_rays, acc_ref;
+    std::vector<double> a(s.yaws.size()), r(s.yaws.size()), b(s.yaws.size());  // fast, rays, ref
+    const auto timed = [&](const ViewGain& view, std::size_t i, std::vector<double>& out,
+                           Accuracy& acc, bool grid) {
       const auto w0 = Clock::now();
       const double c0 = threadCpuSeconds();
-      fast.evaluate(s.positions[i], s.yaws, a, rangeOptions());
-      const double c1 = threadCpuSeconds();
-      const auto w1 = Clock::now();
-      sum += GridViewGain::lastStats();
-      reference.evaluate(s.positions[i], s.yaws, b, rangeOptions());
-      const double c2 = threadCpuSeconds();
-      const auto w2 = Clock::now();
-      t_fast += c1 - c0;
-      t_ref += c2 - c1;
-      w_fast += std::chrono::duration<double>(w1 - w0).count();
-      w_ref += std::chrono::duration<double>(w2 - w1).count();
-      const double top = *std::max_element(b.begin(), b.end());
-      if (!(top > 0.0)) continue;
-      ++poses;
-      for (std::size_t y = 0; y < b.size(); ++y)
-        if (b[y] > 0.0) errors.push_back(std::abs(a[y] - b[y]) / b[y]);
-      const auto best = [](const std::vector<double>& v) {
-        return std::max_element(v.begin(), v.end()) - v.begin();
-      };
-      if (best(a) == best(b)) ++same_best;
-      if (best(a) == best(b) || b[std::size_t(best(a))] >= 0.99 * top) ++same_or_tie;
+      view.evaluate(s.positions[i], s.yaws, out, rangeOptions());
+      acc.cpu += threadCpuSeconds() - c0;
+      acc.wall += std::chrono::duration<double>(Clock::now() - w0).count();
+      if (grid) acc.work += GridViewGain::lastStats();
+    };
+    // The two grid evaluators in turn would share (and so reset) this thread's brick cache at
+    // every call: the ray mode gets its own pass over the poses, against the stored reference.
+    std::vector<std::vector<double>> ref_gains;
+    for (std::size_t i = 0; i < n; ++i) {
+      timed(fast, i, a, acc_fast, true);
+      timed(reference, i, b, acc_ref, false);
+      acc_fast.add(a, b);
+      ref_gains.push_back(b);
     }
-    std::sort(errors.begin(), errors.end());
-    const double median = errors.empty() ? 0.0 : errors[errors.size() / 2];
-    const double p90 = errors.empty() ? 0.0 : errors[errors.size() * 9 / 10];
-    const double per = 1.0 / double(std::max<std::size_t>(1, n));
+    for (std::size_t i = 0; i < n; ++i) {
+      timed(rays, i, r, acc_rays, true);
+      acc_rays.add(r, ref_gains[i]);
+    }
     std::printf("%s: %zu poses x %d yaws, gain range %.0f m, scene %s\n", name, n, kYaws,
                 kGainRange, s.scene_path.c_str());
-    std::printf("  median relative gain error %.4f (p90 %.4f)\n", median, p90);
-    std::printf(
-        "  best yaw the same in %.1f %% of %d poses (strictly the same yaw; %.1f %% counting a "
-        "yaw whose reference gain is within 1 %% of the best as the same)\n",
-        100.0 * same_best / std::max(1, poses), poses, 100.0 * same_or_tie / std::max(1, poses));
-    std::printf("  fast (grid) %.3f ms/pose, reference %.3f ms/pose (CPU); wall %.3f / %.3f\n",
-                1e3 * t_fast * per, 1e3 * t_ref * per, 1e3 * w_fast * per, 1e3 * w_ref * per);
-    std::printf(
-        "  grid per pose: %.0f voxels in range, %.0f in view and worth > 0, %.0f exact rays, "
-        "%.0f counted, %.0f newly valued, %.1f bricks read\n",
-        double(sum.cells) * per, double(sum.in_view) * per, double(sum.rays) * per,
-        double(sum.visible) * per, double(sum.valued) * per, double(sum.bricks_filled) * per);
-    if (which == 0)
-      std::printf("ratio gain_vs_reference %.2f\n", t_ref / t_fast);
-    else
-      std::printf("ratio gain_vs_reference_semantic %.2f\n", t_ref / t_fast);
+    std::printf(" grid (soft weights, the planner's):\n");
+    acc_fast.print(n);
+    std::printf(" grid with exact rays in between (GridVisibility::rays()):\n");
+    acc_rays.print(n);
+    std::printf(" reference: %.3f ms/pose (CPU), wall %.3f\n", 1e3 * acc_ref.cpu / double(n),
+                1e3 * acc_ref.wall / double(n));
+    const char* suffix = which ? "_semantic" : "";
+    std::printf("ratio gain_vs_reference%s %.2f\n", suffix, acc_ref.cpu / acc_fast.cpu);
+    std::printf("ratio gain_rays_vs_reference%s %.2f\n", suffix, acc_ref.cpu / acc_rays.cpu);
   }
 }
 

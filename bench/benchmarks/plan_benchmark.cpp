@@ -3,8 +3,11 @@
 // extension range 3 m, UAV radius 0.6 m), a tree of at least 30 nodes, greedy_quantized
 // orientation over 8 yaws, semantic gain with vessel_bias, the grid evaluator. Each plan starts
 // from one of the scan poses with a fresh planner, the first after a map change (the evaluator's
-// cache starts empty). Prints the median plan time (CPU time of this thread) with its breakdown
-// (view gain, map collision checks, the rest: sampling and tree), the same at gain range 8 m, and
+// and the collision checker's caches start empty). Prints the median plan time (CPU time of this
+// thread) with its breakdown (view gain, map collision checks, the rest: sampling and tree), the
+// same at gain range 8 m, the same for the grid with exact rays in between (GridVisibility::rays(),
+// plans taking turns with the default's), and
+//   ratio plan_grid_vs_grid_rays <grid-with-rays plan time / grid plan time> (and _8m),
 //   ratio plan_grid_vs_reference <reference-evaluator plan time / grid plan time>.
 // `--quick` (or NBV_BENCH_QUICK=1) plans fewer times; `--no-reference` skips the reference plans
 // (for profiling the grid evaluator).
@@ -13,6 +16,8 @@
 #include <algorithm>
 #include <cstdio>
 #include <ctime>
+#include <functional>
+#include <memory>
 #include <string>
 #include <vector>
 
@@ -95,58 +100,76 @@ Vec3 startPosition(int i) {
               ws.min[1] + ws.size()[1] * (i % 2 ? 0.3 : 0.7), ws.min[2] + ws.size()[2] * 0.5);
 }
 
-// Plans `plans` times with a fresh explorer (seed 1, 2, ...) and a fresh evaluator cache per plan.
-template <typename MakeView>
-PlanTimes planTimes(MakeView&& make_view, double gain_range, int plans) {
-  Setup& s = setup();
-  MapCollisionChecker collision(*s.map);
+struct PlanSamples {
   std::vector<double> total, gain, coll, nodes, calls;
   GridViewGainStats work{};
   std::size_t all_calls = 0;
-  for (int i = 0; i < plans; ++i) {
-    const auto view = make_view(gain_range);
-    TimedViewGain timed_view(*view);
-    TimedCollision timed_collision(collision);
-    Services services;
-    services.collision = &timed_collision;
-    services.view_gain = &timed_view;
-    services.workspace = s.workspace;
-    services.seed = std::uint64_t(i + 1);
-    rrt::Explorer explorer(runSettings(gain_range), services);
-    PlanRequest request;
-    request.current.position = startPosition(i);
-    const double t0 = threadCpuSeconds();
-    const PlanResult r = explorer.plan(request);
-    total.push_back(1e3 * (threadCpuSeconds() - t0));
-    gain.push_back(1e3 * timed_view.seconds);
-    coll.push_back(1e3 * timed_collision.seconds);
-    nodes.push_back(double(explorer.tree().size() - 1));
-    calls.push_back(timed_view.calls);
-    all_calls += std::size_t(timed_view.calls);
-    work += timed_view.work;
-    benchmark::DoNotOptimize(r.gain);
+
+  PlanTimes times() const {
+    const std::size_t c = std::max<std::size_t>(1, all_calls);
+    const GridViewGainStats w = {work.cells / c,   work.in_view / c, work.rays / c,
+                                 work.visible / c, work.valued / c,  work.bricks_filled / c};
+    return {median(total), median(gain), median(coll), median(nodes), median(calls), w};
   }
-  const std::size_t c = std::max<std::size_t>(1, all_calls);
-  work = {work.cells / c,   work.in_view / c, work.rays / c,
-          work.visible / c, work.valued / c,  work.bricks_filled / c};
-  return {median(total), median(gain), median(coll), median(nodes), median(calls), work};
+};
+
+using MakeView = std::function<std::unique_ptr<ViewGain>(double)>;
+
+// Plans `plans` times with each evaluator, the evaluators taking turns plan by plan (so a busy
+// machine slows them alike), each plan with a fresh explorer (seed 1, 2, ...), a fresh evaluator
+// and a fresh collision checker (their caches start empty, as after a map change).
+std::vector<PlanTimes> planTimes(const std::vector<MakeView>& make_views, double gain_range,
+                                 int plans) {
+  Setup& s = setup();
+  std::vector<PlanSamples> samples(make_views.size());
+  for (int i = 0; i < plans; ++i)
+    for (std::size_t v = 0; v < make_views.size(); ++v) {
+      PlanSamples& out = samples[v];
+      const std::unique_ptr<ViewGain> view = make_views[v](gain_range);
+      const MapCollisionChecker collision(*s.map);
+      TimedViewGain timed_view(*view);
+      TimedCollision timed_collision(collision);
+      Services services;
+      services.collision = &timed_collision;
+      services.view_gain = &timed_view;
+      services.workspace = s.workspace;
+      services.seed = std::uint64_t(i + 1);
+      rrt::Explorer explorer(runSettings(gain_range), services);
+      PlanRequest request;
+      request.current.position = startPosition(i);
+      const double t0 = threadCpuSeconds();
+      const PlanResult r = explorer.plan(request);
+      out.total.push_back(1e3 * (threadCpuSeconds() - t0));
+      out.gain.push_back(1e3 * timed_view.seconds);
+      out.coll.push_back(1e3 * timed_collision.seconds);
+      out.nodes.push_back(double(explorer.tree().size() - 1));
+      out.calls.push_back(timed_view.calls);
+      out.all_calls += std::size_t(timed_view.calls);
+      out.work += timed_view.work;
+      benchmark::DoNotOptimize(r.gain);
+    }
+  std::vector<PlanTimes> out;
+  for (const PlanSamples& p : samples) out.push_back(p.times());
+  return out;
 }
 
-auto gridView() {
-  return [](double range) {
+// The grid evaluator with `visibility` (default: the planner's, soft weights).
+MakeView gridView(GridVisibility visibility = {}) {
+  return [visibility](double range) -> std::unique_ptr<ViewGain> {
     Setup& s = setup();
-    return std::make_unique<GridViewGain>(*s.map, s.rig, s.semantic, s.workspace, range);
+    return std::make_unique<GridViewGain>(*s.map, s.rig, s.semantic, s.workspace, range,
+                                          visibility);
   };
 }
-auto referenceView() {
-  return [](double range) {
+MakeView referenceView() {
+  return [](double range) -> std::unique_ptr<ViewGain> {
     Setup& s = setup();
     return std::make_unique<ReferenceViewGain>(*s.map, s.rig, s.semantic, s.workspace, range);
   };
 }
 
 void BM_plan_grid(benchmark::State& state) {
-  for (auto _ : state) benchmark::DoNotOptimize(planTimes(gridView(), kRunGainRange, 1).total);
+  for (auto _ : state) benchmark::DoNotOptimize(planTimes({gridView()}, kRunGainRange, 1)[0].total);
 }
 BENCHMARK(BM_plan_grid)->Unit(benchmark::kMillisecond);
 
@@ -186,14 +209,22 @@ int main(int argc, char** argv) {
   const int plans = quick ? 10 : 40;
   std::printf("scene %s, M3, >= 30 nodes x 8 yaws (greedy_quantized), extension 3 m, CPU time\n",
               s.scene_path.c_str());
-  const nbv::PlanTimes grid = nbv::planTimes(nbv::gridView(), nbv::kRunGainRange, plans);
-  nbv::print("grid", nbv::kRunGainRange, grid);
-  const nbv::PlanTimes grid8 = nbv::planTimes(nbv::gridView(), 8.0, plans);
-  nbv::print("grid", 8.0, grid8);
+  // The planner's evaluator and, taking turns with it, the grid with exact rays in between
+  // (GridVisibility::rays(), the default before soft weights).
+  const std::vector<nbv::MakeView> grids = {nbv::gridView(),
+                                            nbv::gridView(nbv::GridVisibility::rays())};
+  const std::vector<nbv::PlanTimes> grid = nbv::planTimes(grids, nbv::kRunGainRange, plans);
+  nbv::print("grid", nbv::kRunGainRange, grid[0]);
+  nbv::print("grid with exact rays", nbv::kRunGainRange, grid[1]);
+  const std::vector<nbv::PlanTimes> grid8 = nbv::planTimes(grids, 8.0, plans);
+  nbv::print("grid", 8.0, grid8[0]);
+  nbv::print("grid with exact rays", 8.0, grid8[1]);
+  std::printf("ratio plan_grid_vs_grid_rays %.2f\n", grid[1].total / grid[0].total);
+  std::printf("ratio plan_grid_vs_grid_rays_8m %.2f\n", grid8[1].total / grid8[0].total);
   if (!with_reference) return 0;
   const nbv::PlanTimes ref =
-      nbv::planTimes(nbv::referenceView(), nbv::kRunGainRange, quick ? 3 : 5);
+      nbv::planTimes({nbv::referenceView()}, nbv::kRunGainRange, quick ? 3 : 5)[0];
   nbv::print("reference", nbv::kRunGainRange, ref);
-  std::printf("ratio plan_grid_vs_reference %.2f\n", ref.total / grid.total);
+  std::printf("ratio plan_grid_vs_reference %.2f\n", ref.total / grid[0].total);
   return 0;
 }

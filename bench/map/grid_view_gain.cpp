@@ -141,6 +141,7 @@ struct GridViewGain::Scratch {
   std::vector<std::size_t> pending;
   std::vector<VoxelKey> pending_key;
   std::vector<float*> pending_slot;
+  std::vector<float> pending_weight;  // what a pending voxel's value counts with
   GainInputs inputs;
   std::vector<float> out;
   std::vector<float> inverse;  // 1 / n
@@ -188,6 +189,7 @@ void GridViewGain::collect(const Vec3& position, std::span<const double> yaws,
   s.pending.clear();
   s.pending_key.clear();
   s.pending_slot.clear();
+  s.pending_weight.clear();
   s.weight = float(visibility_.stride * visibility_.stride * visibility_.stride);
   const KeyCoder& coder = map_.coder();
   const double res = coder.resolution();
@@ -521,6 +523,9 @@ void GridViewGain::collect(const Vec3& position, std::span<const double> yaws,
   };
 
   const bool by_hidden = visibility_.hidden > 0.0f, by_visible = visibility_.visible < 1.0f;
+  const double soft_from2 = visibility_.soft_from >= 0.0
+                                ? visibility_.soft_from * visibility_.soft_from
+                                : std::numeric_limits<double>::infinity();
   const int brick_z0 = s.lo.k[2] >> kBrickShift;
   s.column_bricks.assign(std::size_t((hi.k[2] >> kBrickShift) - brick_z0 + 1), nullptr);
 
@@ -608,7 +613,9 @@ void GridViewGain::collect(const Vec3& position, std::span<const double> yaws,
               f = 1.0f;
               fl = kAny | kAll;
             } else {
-              f = (wx * xf[z] + wy * yf[z] + float(dz) * pf) * s.inverse[std::size_t(sum)];
+              // The term from the previous voxel of the column last: the pass along z waits on it.
+              const float inv = s.inverse[std::size_t(sum)];
+              f = (wx * xf[z] + wy * yf[z]) * inv + float(dz) * inv * pf;
               fl = std::uint8_t(((xfl[z] | yfl[z] | pfl) & kAny) | (xfl[z] & yfl[z] & pfl & kAll));
             }
             own_f[z] = f;
@@ -628,6 +635,7 @@ void GridViewGain::collect(const Vec3& position, std::span<const double> yaws,
       while (cl <= ch && !(rxy + rz[cl] * rz[cl] <= reach2 && zc[cl] >= workspace_.min[2])) ++cl;
       while (ch >= cl && !(rxy + rz[ch] * rz[ch] <= reach2 && zc[ch] <= workspace_.max[2])) --ch;
       if (cl > ch) continue;
+      const bool soft = rxy >= soft_from2;
       for (int z = cl; z <= ch; ++z) st.cells += in_ws[2][std::size_t(z)];
 
       // Per view, the interval of candidates in its frustum.
@@ -674,8 +682,17 @@ void GridViewGain::collect(const Vec3& position, std::span<const double> yaws,
         const double a_y = v.yx * wxv + v.yy * wyv;
         const double hi_v = c_z * v.k_hi + a_y * v.k_a;
         const double lo_v = c_z * v.k_lo + a_y * v.k_a;
-        const double rr = std::sqrt(std::max(0.0, v.range2 - h2));
-        const double lo_w = std::max(lo_v, -rr), hi_w = std::min(hi_v, rr);
+        // The range bounds wz by +-rr; when every candidate lies well inside (the usual case, the
+        // range being larger than the workspace is tall) the bound selects the same candidates
+        // whether applied or not, and the square root is skipped.
+        const double dz_max =
+            std::max(std::abs(zc[cl] - v.oz), std::abs(zc[ch] - v.oz)) + 2.0 * kBoundEps;
+        double lo_w = lo_v, hi_w = hi_v;
+        if (h2 + dz_max * dz_max >= v.range2) {
+          const double rr = std::sqrt(std::max(0.0, v.range2 - h2));
+          lo_w = std::max(lo_v, -rr);
+          hi_w = std::min(hi_v, rr);
+        }
         if (lo_w > hi_w + kBoundEps) continue;
         // First and last candidate with lo_w < wz <= hi_w, boundary centres by the exact test.
         int a = std::clamp(int(std::ceil((lo_w + v.oz - zc[0]) * inv_res)) - 1, cl, ch + 1);
@@ -735,6 +752,7 @@ void GridViewGain::collect(const Vec3& position, std::span<const double> yaws,
         ++st.in_view;
         const std::uint8_t fl = own_fl[z];
         bool visible;
+        float weight = s.weight;
         if (!origin_inside) {
           visible = false;  // decided by a ray below
         } else if (!(fl & kAny)) {
@@ -745,6 +763,10 @@ void GridViewGain::collect(const Vec3& position, std::span<const double> yaws,
           const float f = own_f[z];
           if (by_hidden && f <= visibility_.hidden) continue;
           visible = by_visible && f >= visibility_.visible;
+          if (!visible && soft) {  // counted by its share of free paths instead of a ray
+            weight *= f;
+            visible = true;
+          }
         }
         const VoxelKey key{{std::uint16_t(kx), std::uint16_t(ky), std::uint16_t(kz)}};
         if (!visible &&
@@ -758,8 +780,9 @@ void GridViewGain::collect(const Vec3& position, std::span<const double> yaws,
           s.pending.push_back(base + std::size_t(z));
           s.pending_key.push_back(key);
           s.pending_slot.push_back(slot);
+          s.pending_weight.push_back(weight);
         } else {
-          vis_value[z] = value * s.weight;
+          vis_value[z] = value * weight;
         }
       }
     }
@@ -773,7 +796,7 @@ void GridViewGain::valuePending(Scratch& s) const {
   for (const VoxelKey& key : s.pending_key) s.inputs.add(map_, gain_, key, map_.state(key));
   s.inputs.evaluate(map_, gain_, s.out);
   for (std::size_t j = 0; j < n_p; ++j) {
-    s.vis_value[s.pending[j]] = s.out[j] * s.weight;
+    s.vis_value[s.pending[j]] = s.out[j] * s.pending_weight[j];
     if (s.pending_slot[j]) *s.pending_slot[j] = s.out[j];
   }
   stats().valued += n_p;

@@ -22,9 +22,15 @@
 // gains are cached in 8^3 bricks while the map revision stays the same: the nodes of one planning
 // step share most voxels.
 //
-// Approximation: lines start at the body position rather than at each camera (the rig's cameras
-// sit centimetres from it); with the default thresholds a few voxels in the penumbra of an
-// occluder are decided by the path fraction instead of a ray.
+// Approximations: lines start at the body position rather than at each camera (the rig's cameras
+// sit centimetres from it). Voxels whose path fraction f is at or below 0.3 count as hidden, at or
+// above 0.7 as visible, and (the default, soft_from = 0) those in between count with weight f on
+// their value instead of getting an exact ray: no ray at all is cast. Measured on the shipyard
+// benchmark map (gain_benchmark, 200 poses x 8 yaws, 8 m): median relative gain error 0.25 %
+// (Bircher; semantic 0.26 %), best yaw strictly the same in 93.5 % (92.0 %) of the poses, against
+// 0.03 % / 95.5 % (0.04 % / 96.5 %) with exact rays in between (GridVisibility::rays(), thresholds
+// 0.2 / 0.8, the default before); planning at 15 m is 1.2-1.3x faster with it (plan_benchmark).
+// GridVisibility::exact() decides every voxel exactly.
 #pragma once
 
 #include <nbv/gain_function.h>
@@ -39,15 +45,26 @@
 
 namespace nbv {
 
+// The defaults are the planner's and the benchmarks' evaluator (soft weights, no exact rays);
+// exact() decides every voxel exactly (from the body position).
 struct GridVisibility {
   // Path-fraction thresholds for voxels that are neither surely visible nor surely hidden: at or
   // below `hidden` the voxel is hidden, at or above `visible` visible, in between one exact ray
-  // decides. hidden = 0 and visible = 1 make every decision exact (from the body position).
-  float hidden = 0.2f;
-  float visible = 0.8f;
+  // decides (or, see soft_from, the fraction weighs it). hidden = 0 and visible = 1 with
+  // soft_from < 0 make every decision exact (from the body position).
+  float hidden = 0.3f;
+  float visible = 0.7f;
   // Values one voxel in stride^3 (those whose keys are multiples of stride on every axis) and
   // weighs it stride^3: an estimate of the sum at a fraction of the cost. 1 = every voxel.
   int stride = 1;
+  // From this horizontal distance (metres) from the position on, a voxel in between counts with
+  // its fraction of free paths as a weight on its value instead of getting an exact ray; < 0:
+  // never (every such voxel gets a ray).
+  double soft_from = 0.0;
+
+  static GridVisibility exact() { return {0.0f, 1.0f, 1, -1.0}; }
+  // The previous default: thresholds 0.2 / 0.8 and an exact ray for every voxel in between.
+  static GridVisibility rays() { return {0.2f, 0.8f, 1, -1.0}; }
 };
 
 // Counters of the last evaluate() on this thread, for benchmarks and tests.
@@ -77,7 +94,8 @@ class GridViewGain : public ViewGain {
   void evaluate(const Vec3& position, std::span<const double> yaws, std::span<double> gains,
                 const ViewGainOptions& options) const override;
 
-  // The visible voxels' keys at (position, yaw), in key order.
+  // The visible voxels' keys at (position, yaw), in key order (with soft weights, those counted
+  // with a weight below 1 too).
   void visibleVoxels(const Vec3& position, double yaw, const ViewGainOptions& options,
                      std::vector<VoxelKey>& out) const;
 

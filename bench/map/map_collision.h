@@ -5,6 +5,8 @@
 
 #include <nbv/services.h>
 
+#include <cstdint>
+
 #include "map/semantic_map.h"
 
 namespace nbv {
@@ -20,6 +22,8 @@ class MapCollisionChecker : public CollisionChecker {
   // only comes near. A voxel is blocked when it is occupied, or unknown (never observed, or
   // observed but neither free nor occupied) while unknown_is_obstacle is set and its centre is
   // outside the bubble ball; a voxel outside the map's key range is always blocked.
+  // Voxel states are read from the map once per 8^3 brick and map revision into a per-thread
+  // cache, so the many edges of one planning step do not look up the same voxels again.
   bool pointFree(const Vec3& p, const CollisionOptions& options) const override;
 
   // The same test for the whole swept sphere: every voxel whose centre lies within radius + half a
@@ -31,12 +35,14 @@ class MapCollisionChecker : public CollisionChecker {
   double margin() const;
 
  private:
-  bool voxelBlocked(const VoxelKey& key, const CollisionOptions& options) const;
+  bool voxelBlocked(const VoxelKey& key, Occupancy occupancy,
+                    const CollisionOptions& options) const;
   // Checks every voxel whose centre is within `reach` of the segment a-b.
   bool capsuleFree(const Vec3& a, const Vec3& b, double reach,
                    const CollisionOptions& options) const;
 
   const SemanticMap& map_;
+  std::uint64_t id_;  // owner of this thread's brick cache (map states per revision)
 };
 
 }  // namespace nbv

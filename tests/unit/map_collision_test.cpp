@@ -127,6 +127,38 @@ TEST_F(MapCollisionTest, SweptTestIsAtLeastAsStrictAsPointTestsAlongTheSegment) 
   EXPECT_GT(blocked_segments, 10);
 }
 
+// States are cached per brick and map revision: a map update must show in the next check, and
+// two checkers on one thread (two maps) must not read each other's states.
+TEST_F(MapCollisionTest, CachedStatesFollowTheMapRevisionAndTheMap) {
+  const Vec3 a(2.0, 0.2, 0.2), b(3.0, 0.2, 0.2);
+  ASSERT_TRUE(checker_.segmentFree(a, b, options(0.3)));
+  SemanticMap other(config());
+  const MapCollisionChecker other_checker(other);
+  EXPECT_FALSE(other_checker.segmentFree(a, b, options(0.3)));  // all unknown there
+  EXPECT_TRUE(checker_.segmentFree(a, b, options(0.3)));
+  // An obstacle on the segment, scanned from the same origin: blocked from now on.
+  const std::vector<Eigen::Vector3f> post = {Eigen::Vector3f(2.6f, 0.2f, 0.2f)};
+  test::insertPoints(map_, Vec3(0.2, 0.2, 0.2), post, float(std::log(0.9 / 0.1)));
+  ASSERT_EQ(map_.state(map_.coder().key(Vec3(2.6, 0.2, 0.2))).occupancy, Occupancy::kOccupied);
+  EXPECT_FALSE(checker_.segmentFree(a, b, options(0.3)));
+  EXPECT_FALSE(checker_.pointFree(Vec3(2.6, 0.2, 0.2), options(0.0, false)));
+}
+
+// The brick-wise reads give the per-voxel rule's answer: every voxel state as the map reports it.
+TEST_F(MapCollisionTest, PointTestAgreesWithTheMapStatePerVoxel) {
+  for (double x = -1.0; x <= 5.6; x += 0.4)
+    for (double y = -1.4; y <= 1.8; y += 0.4) {
+      const Vec3 c = map_.coder().centre(map_.coder().key(Vec3(x, y, 0.2)));
+      const Occupancy occupancy = map_.state(map_.coder().key(c)).occupancy;
+      CollisionOptions o = options(0.0);
+      // A sphere reaching 1 cm past the margin's inner edge covers this voxel's centre alone.
+      o.radius = 0.01 - checker_.margin();
+      EXPECT_EQ(checker_.pointFree(c, o), occupancy == Occupancy::kFree) << c.transpose();
+      o.unknown_is_obstacle = false;
+      EXPECT_EQ(checker_.pointFree(c, o), occupancy != Occupancy::kOccupied) << c.transpose();
+    }
+}
+
 TEST_F(MapCollisionTest, OutsideTheKeyRangeIsBlocked) {
   EXPECT_FALSE(checker_.pointFree(Vec3(2.0e4, 0.0, 0.0), options(0.3, false)));
   EXPECT_FALSE(

@@ -45,7 +45,7 @@ Rig rig4(double offset) {
 
 Bounds workspace() { return Bounds{Vec3(-6, -6, -2), Vec3(6, 6, 2)}; }
 
-const GridVisibility kExact{0.0f, 1.0f, 1};
+const GridVisibility kExact = GridVisibility::exact();
 
 class GridGainTest : public test::GainMapFixture {
  protected:
@@ -166,12 +166,12 @@ TEST_F(GridGainTest, FrustumColumnIntervalsEqualTheReferenceExactly) {
   }
 }
 
-TEST_F(GridGainTest, DefaultThresholdsAndCameraOffsetsStayClose) {
-  buildScene();
-  const Rig rig = rig4(0.15);  // the rig presets' arm length
+// The ray mode's thresholds (0.2 / 0.8) with the rig presets' camera offsets; the default (soft)
+// mode is checked against the reference in SoftVisibilityCastsNoRaysAndStaysClose.
+// Every gain of `fast` within `tolerance` of the reference's (relative) at the test positions over
+// 8 yaws, and the median relative error within 3 %.
+void expectClose(const ViewGain& fast, const ViewGain& reference, double tolerance) {
   const std::vector<double> yaws = yawSet(8);
-  const GridViewGain fast(map_, rig, bircher_, workspace());
-  const ReferenceViewGain reference(map_, rig, bircher_, workspace());
   std::vector<double> errors;
   for (const Vec3& p : positions()) {
     std::vector<double> g_fast(yaws.size()), g_ref(yaws.size());
@@ -179,12 +179,77 @@ TEST_F(GridGainTest, DefaultThresholdsAndCameraOffsetsStayClose) {
     reference.evaluate(p, yaws, g_ref, {});
     for (std::size_t i = 0; i < yaws.size(); ++i) {
       ASSERT_GT(g_ref[i], 0.0);
-      EXPECT_NEAR(g_fast[i] / g_ref[i], 1.0, 0.1) << "position " << p.transpose();
+      EXPECT_NEAR(g_fast[i] / g_ref[i], 1.0, tolerance) << "position " << p.transpose();
       errors.push_back(std::abs(g_fast[i] / g_ref[i] - 1.0));
     }
   }
   std::nth_element(errors.begin(), errors.begin() + errors.size() / 2, errors.end());
   EXPECT_LE(errors[errors.size() / 2], 0.03) << "median relative error";
+}
+
+TEST_F(GridGainTest, RayThresholdsAndCameraOffsetsStayClose) {
+  buildScene();
+  const Rig rig = rig4(0.15);  // the rig presets' arm length
+  const GridViewGain fast(map_, rig, bircher_, workspace(), 0.0, GridVisibility::rays());
+  expectClose(fast, ReferenceViewGain(map_, rig, bircher_, workspace()), 0.1);
+}
+
+// soft_from: voxels in between count with their share of free paths instead of a ray. From 0 m
+// no exact ray is cast and the gains stay close to the reference's; from beyond the range it is
+// the default evaluator, gain for gain.
+TEST_F(GridGainTest, SoftVisibilityCastsNoRaysAndStaysClose) {
+  buildScene();
+  const Rig rig = rig4(0.15);
+  const std::vector<double> yaws = yawSet(8);
+  const GridVisibility soft;  // the default: soft from 0 m
+  ASSERT_EQ(soft.soft_from, 0.0);
+  GridVisibility with_rays = soft;
+  with_rays.soft_from = -1.0;
+  GridVisibility far = soft;
+  far.soft_from = 100.0;
+  const GridViewGain fast(map_, rig, bircher_, workspace(), 0.0, soft);
+  const GridViewGain rays(map_, rig, bircher_, workspace(), 0.0, with_rays);
+  const GridViewGain beyond(map_, rig, bircher_, workspace(), 0.0, far);
+  std::size_t ray_count = 0, soft_rays = 0;
+  for (const Vec3& p : positions()) {
+    std::vector<double> g_soft(yaws.size()), g_rays(yaws.size()), g_beyond(yaws.size());
+    fast.evaluate(p, yaws, g_soft, {});
+    soft_rays += GridViewGain::lastStats().rays;
+    rays.evaluate(p, yaws, g_rays, {});
+    ray_count += GridViewGain::lastStats().rays;
+    beyond.evaluate(p, yaws, g_beyond, {});
+    EXPECT_EQ(g_beyond, g_rays) << "position " << p.transpose();
+  }
+  EXPECT_GT(ray_count, 0u) << "the scene has no voxels in between: the test would be vacuous";
+  EXPECT_EQ(soft_rays, 0u);
+  expectClose(fast, ReferenceViewGain(map_, rig, bircher_, workspace()), 0.15);
+}
+
+// A voxel in between adds its value times its share of free paths: with only such voxels' shares
+// in play, a soft gain lies between the gain that drops them all and the one that counts them all.
+TEST_F(GridGainTest, SoftVisibilityWeighsBetweenHiddenAndVisible) {
+  buildScene();
+  const Rig rig = rig4(0.0);
+  const std::vector<double> yaws = yawSet(8);
+  const GridVisibility soft{0.2f, 0.8f, 1, 0.0};
+  const GridVisibility none{0.999f, 0.999f, 1, -1.0};  // in between counts as hidden
+  const GridVisibility all{0.001f, 0.001f, 1, -1.0};   // in between counts as visible
+  const GridViewGain g_soft(map_, rig, entropy_, workspace(), 0.0, soft);
+  const GridViewGain g_none(map_, rig, entropy_, workspace(), 0.0, none);
+  const GridViewGain g_all(map_, rig, entropy_, workspace(), 0.0, all);
+  bool strictly = false;
+  for (const Vec3& p : positions()) {
+    std::vector<double> a(yaws.size()), lo(yaws.size()), hi(yaws.size());
+    g_soft.evaluate(p, yaws, a, {});
+    g_none.evaluate(p, yaws, lo, {});
+    g_all.evaluate(p, yaws, hi, {});
+    for (std::size_t i = 0; i < yaws.size(); ++i) {
+      EXPECT_GE(a[i], lo[i] - 1e-6 * hi[i]) << "position " << p.transpose();
+      EXPECT_LE(a[i], hi[i] + 1e-6 * hi[i]) << "position " << p.transpose();
+      strictly = strictly || (a[i] > lo[i] + 1e-3 && a[i] < hi[i] - 1e-3);
+    }
+  }
+  EXPECT_TRUE(strictly) << "no voxel was weighed by its share";
 }
 
 TEST_F(GridGainTest, CachedValuesFollowTheMapRevision) {
