@@ -11,13 +11,13 @@
 #include <string>
 
 #include "map/gain_batch.h"
-#include "map/log_odds.h"
+#include "map/voxel_blocks.h"
 #include "map/voxel_walk.h"
 
 namespace nbv {
 namespace {
 
-constexpr int kBrickShift = 3;
+constexpr int kBrickShift = kBlockShift;  // a brick is one map block
 constexpr int kBrickSide = 1 << kBrickShift;
 constexpr int kBrickVoxels = kBrickSide * kBrickSide * kBrickSide;
 // Bricks kept per thread before the cache starts afresh (about 2.5 KB each).
@@ -215,15 +215,7 @@ void GridViewGain::collect(const Vec3& position, std::span<const double> yaws,
     cache.owner = id_;
     cache.revision = map_.revision();
   }
-  // Occupied exactly when the map's state() says so: observed with log-odds at or above the
-  // threshold. Never-observed voxels read log-odds 0, below any threshold above one half; values
-  // near the threshold ask state() (the map rounds its threshold its own way).
-  const float occupied_lo = float(logOdds(double(map_.config().occupied_threshold)));
-  const bool by_log_odds = occupied_lo > 1e-3f;
   auto occupiedAt = [&](const VoxelKey& k) {
-    if (!by_log_odds) return map_.state(k).occupancy == Occupancy::kOccupied;
-    const float l = map_.occupancyLogOdds(k);
-    if (std::abs(l - occupied_lo) > 1e-4f) return l > occupied_lo;
     return map_.state(k).occupancy == Occupancy::kOccupied;
   };
   // The brick holding key (x, y, z), read from the map if new; null outside the table.
@@ -240,10 +232,13 @@ void GridViewGain::collect(const Vec3& position, std::span<const double> yaws,
       if (cache.pool_used == cache.pool.size()) cache.pool.push_back(std::make_unique<Brick>());
       Brick& brick = *cache.pool[cache.pool_used];
       const int x0 = x & ~(kBrickSide - 1), y0 = y & ~(kBrickSide - 1), z0 = z & ~(kBrickSide - 1);
+      // A brick is one map block: one block look-up for its voxels.
+      const SemanticMap::BlockView block =
+          map_.blockView(VoxelKey{{std::uint16_t(x0), std::uint16_t(y0), std::uint16_t(z0)}});
       for (int v = 0; v < kBrickVoxels; ++v) {
         const VoxelKey k{{std::uint16_t(x0 + (v & 7)), std::uint16_t(y0 + ((v >> 3) & 7)),
                           std::uint16_t(z0 + (v >> 6))}};
-        brick.occupied[std::size_t(v)] = occupiedAt(k);
+        brick.occupied[std::size_t(v)] = block.occupancy(k) == Occupancy::kOccupied;
       }
       brick.value.fill(std::numeric_limits<float>::quiet_NaN());
       index = std::int32_t(cache.pool_used++);

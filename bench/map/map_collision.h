@@ -5,8 +5,6 @@
 
 #include <nbv/services.h>
 
-#include <cstdint>
-
 #include "map/semantic_map.h"
 
 namespace nbv {
@@ -22,8 +20,7 @@ class MapCollisionChecker : public CollisionChecker {
   // only comes near. A voxel is blocked when it is occupied, or unknown (never observed, or
   // observed but neither free nor occupied) while unknown_is_obstacle is set and its centre is
   // outside the bubble ball; a voxel outside the map's key range is always blocked.
-  // Voxel states are read from the map once per 8^3 brick and map revision into a per-thread
-  // cache, so the many edges of one planning step do not look up the same voxels again.
+  // Voxel states are read one map block (8^3 voxels) at a time: one look-up per run of a column.
   bool pointFree(const Vec3& p, const CollisionOptions& options) const override;
 
   // The same test for the whole swept sphere: every voxel whose centre lies within radius + half a
@@ -42,7 +39,6 @@ class MapCollisionChecker : public CollisionChecker {
                    const CollisionOptions& options) const;
 
   const SemanticMap& map_;
-  std::uint64_t id_;  // owner of this thread's brick cache (map states per revision)
 };
 
 }  // namespace nbv

@@ -135,6 +135,12 @@ struct SemanticMap::Storage {
     l = clampValue(l + delta, model.clamp_min_log_odds, model.clamp_max_log_odds);
   }
 
+  // The three-state class of an observed voxel's log-odds.
+  Occupancy occupancy(float l) const {
+    return l >= occupied_log_odds ? Occupancy::kOccupied
+           : l <= free_log_odds   ? Occupancy::kFree
+                                  : Occupancy::kUnknown;
+  }
   VoxelState state(const VoxelBlock& block, int index, int num_classes) const {
     VoxelState s;
     const std::uint8_t flags = block.flags[index];
@@ -142,9 +148,7 @@ struct SemanticMap::Storage {
     const float l = block.log_odds[index];
     s.observed = true;
     s.p_occupied = float(probability(l));
-    s.occupancy = l >= occupied_log_odds ? Occupancy::kOccupied
-                  : l <= free_log_odds   ? Occupancy::kFree
-                                         : Occupancy::kUnknown;
+    s.occupancy = occupancy(l);
     if ((flags & kSemanticFlag) && num_classes > 0) {
       int best = 0;
       for (int k = 1; k < num_classes; ++k)
@@ -281,9 +285,12 @@ void SemanticMap::insertScan(const ScanInput& scan, const InverseModel& model) {
       if (j == 0) {  // the next chunk's keys and range tests (vectorised)
         const std::size_t count = std::min(kRayChunk, n - i);
         endKeys(scan.endpoints.data() + i, count, inverse, 0.0, keys, flags);
-        inRangeChunk(scan.endpoints.data() + i, count, origin, max_range, in);
+        // Every ray carves free space: the cut pass has the range tests already.
+        if (!scan.free_rays.empty())
+          inRangeChunk(scan.endpoints.data() + i, count, origin, max_range, in);
       }
-      if ((flags[j] & kEndOffKeys) || !in[j]) continue;
+      const bool within = scan.free_rays.empty() ? st.in_range[i] != 0 : in[j] != 0;
+      if ((flags[j] & kEndOffKeys) || !within) continue;
       VoxelKey key;
       for (int a = 0; a < 3; ++a) key.k[a] = std::uint16_t(keys[a][j]);
       std::uint32_t slot;
@@ -455,6 +462,24 @@ VoxelState SemanticMap::state(const VoxelKey& key) const {
   const VoxelBlock* block = storage_->blocks.find(key);
   if (!block) return VoxelState{};
   return storage_->state(*block, VoxelBlock::index(key), numClasses());
+}
+
+SemanticMap::BlockView SemanticMap::blockView(const VoxelKey& key) const {
+  BlockView view;
+  view.block_ = storage_->blocks.find(key);
+  view.map_ = this;
+  return view;
+}
+
+Occupancy SemanticMap::BlockView::occupancy(const VoxelKey& key) const {
+  if (!block_) return Occupancy::kUnknown;
+  const int index = VoxelBlock::index(key);
+  if (!(block_->flags[index] & kObservedFlag)) return Occupancy::kUnknown;
+  return map_->storage_->occupancy(block_->log_odds[index]);
+}
+
+float SemanticMap::BlockView::logOdds(const VoxelKey& key) const {
+  return block_ ? block_->log_odds[VoxelBlock::index(key)] : 0.0f;
 }
 
 bool SemanticMap::classProbabilities(const VoxelKey& key, std::span<float> out) const {

@@ -91,6 +91,8 @@ struct SurfaceMatch {
   std::size_t labelled = 0;  // of them, mapped occupied with this class as the most likely one
 };
 
+struct VoxelBlock;
+
 class SemanticMap {
  public:
   explicit SemanticMap(const MapConfig& config);
@@ -108,6 +110,21 @@ class SemanticMap {
   void insertScan(const ScanInput& scan, const InverseModel& model);
 
   VoxelState state(const VoxelKey& key) const;
+
+  // One 8^3 block of voxels (the keys equal in key >> 3 on every axis), for callers that read many
+  // voxels of a block: one look-up for all of them. Reads as state() and occupancyLogOdds() do;
+  // valid until the next insertScan.
+  class BlockView {
+   public:
+    Occupancy occupancy(const VoxelKey& key) const;  // key must lie in the viewed block
+    float logOdds(const VoxelKey& key) const;        // 0 when unobserved
+
+   private:
+    friend class SemanticMap;
+    const VoxelBlock* block_ = nullptr;  // null: no voxel of the block observed
+    const SemanticMap* map_ = nullptr;
+  };
+  BlockView blockView(const VoxelKey& key) const;
   // Class distribution of the voxel; false (and uniform) when it was never observed.
   bool classProbabilities(const VoxelKey& key, std::span<float> out) const;
   float occupancyLogOdds(const VoxelKey& key) const;       // 0 when unobserved

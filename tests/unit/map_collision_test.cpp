@@ -127,8 +127,8 @@ TEST_F(MapCollisionTest, SweptTestIsAtLeastAsStrictAsPointTestsAlongTheSegment) 
   EXPECT_GT(blocked_segments, 10);
 }
 
-// States are cached per brick and map revision: a map update must show in the next check, and
-// two checkers on one thread (two maps) must not read each other's states.
+// States are read a map block at a time: a map update must show in the next check, and two
+// checkers on one thread (two maps) must not read each other's states.
 TEST_F(MapCollisionTest, CachedStatesFollowTheMapRevisionAndTheMap) {
   const Vec3 a(2.0, 0.2, 0.2), b(3.0, 0.2, 0.2);
   ASSERT_TRUE(checker_.segmentFree(a, b, options(0.3)));
@@ -144,7 +144,7 @@ TEST_F(MapCollisionTest, CachedStatesFollowTheMapRevisionAndTheMap) {
   EXPECT_FALSE(checker_.pointFree(Vec3(2.6, 0.2, 0.2), options(0.0, false)));
 }
 
-// The brick-wise reads give the per-voxel rule's answer: every voxel state as the map reports it.
+// The block-wise reads give the per-voxel rule's answer: every voxel state as the map reports it.
 TEST_F(MapCollisionTest, PointTestAgreesWithTheMapStatePerVoxel) {
   for (double x = -1.0; x <= 5.6; x += 0.4)
     for (double y = -1.4; y <= 1.8; y += 0.4) {

@@ -323,6 +323,36 @@ TEST(MapUpdate, UncertainObservedVoxelsCountAsUnknown) {
   EXPECT_EQ(c.occupied, 1u);
 }
 
+// A block view reads every voxel of its block as state() and occupancyLogOdds() do: free,
+// occupied, observed but uncertain, unobserved in an existing block, and a block never touched.
+TEST(MapUpdate, BlockViewReadsLikeThePerVoxelQueries) {
+  MapConfig config;
+  SemanticMap map(config);
+  std::vector<Eigen::Vector3f> first{{1.0f, 0.2f, 0.2f}}, second{{2.2f, 0.2f, 0.2f}};
+  std::vector<float> hit{kHit};
+  ScanInput s;
+  s.origin = Vec3(0.2, 0.2, 0.2);
+  s.hit_log_odds = hit;
+  s.endpoints = first;
+  map.insertScan(s, hornung());
+  s.endpoints = second;
+  map.insertScan(s, hornung());
+  int seen[3] = {0, 0, 0};
+  for (int bx : {0, -8}) {  // the ray's block and one no ray touched
+    const SemanticMap::BlockView view = map.blockView(key(bx));
+    for (int x = 0; x < 8; ++x)
+      for (int y = 0; y < 8; ++y)
+        for (int z = 0; z < 8; ++z) {
+          const VoxelKey k = key(bx + x, y, z);
+          ASSERT_EQ(view.occupancy(k), map.state(k).occupancy) << bx + x << " " << y << " " << z;
+          ASSERT_EQ(view.logOdds(k), map.occupancyLogOdds(k));
+          ++seen[int(map.state(k).occupancy)];
+        }
+  }
+  // Every state occurs (the free ray voxels, the occupied end, the uncertain voxel 2, unknowns).
+  EXPECT_GT(seen[0] * seen[1] * seen[2], 0);
+}
+
 TEST(MapUpdate, ForEachObservedVisitsEveryObservedVoxel) {
   MapConfig config;
   SemanticMap map(config);
