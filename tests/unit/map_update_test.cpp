@@ -299,11 +299,10 @@ TEST(MapUpdate, CountsWithinBounds) {
   EXPECT_EQ(c.entropy_binary, 0.0);
 }
 
-TEST(MapUpdate, UncertainObservedVoxelsCountAsUnknown) {
-  MapConfig config;
-  SemanticMap map(config);
-  // One hit then one miss on the same voxel: L = logodds(0.7) + logodds(0.4) = 0.44, P = 0.61,
-  // between the free (0.5) and occupied (0.7) thresholds.
+// One hit then one miss on voxel 2 along +x: L = logodds(0.7) + logodds(0.4) = 0.44, P = 0.61,
+// between the free (0.5) and occupied (0.7) thresholds; voxels 0, 1, 3, 4 free, 5 occupied.
+SemanticMap hitThenMiss() {
+  SemanticMap map{MapConfig{}};
   std::vector<Eigen::Vector3f> first{{1.0f, 0.2f, 0.2f}}, second{{2.2f, 0.2f, 0.2f}};
   std::vector<float> hit{kHit};
   ScanInput s;
@@ -313,6 +312,11 @@ TEST(MapUpdate, UncertainObservedVoxelsCountAsUnknown) {
   map.insertScan(s, hornung());
   s.endpoints = second;
   map.insertScan(s, hornung());
+  return map;
+}
+
+TEST(MapUpdate, UncertainObservedVoxelsCountAsUnknown) {
+  const SemanticMap map = hitThenMiss();
   const VoxelState v = map.state(key(2));
   EXPECT_TRUE(v.observed);
   EXPECT_EQ(v.occupancy, Occupancy::kUnknown);
@@ -326,17 +330,7 @@ TEST(MapUpdate, UncertainObservedVoxelsCountAsUnknown) {
 // A block view reads every voxel of its block as state() and occupancyLogOdds() do: free,
 // occupied, observed but uncertain, unobserved in an existing block, and a block never touched.
 TEST(MapUpdate, BlockViewReadsLikeThePerVoxelQueries) {
-  MapConfig config;
-  SemanticMap map(config);
-  std::vector<Eigen::Vector3f> first{{1.0f, 0.2f, 0.2f}}, second{{2.2f, 0.2f, 0.2f}};
-  std::vector<float> hit{kHit};
-  ScanInput s;
-  s.origin = Vec3(0.2, 0.2, 0.2);
-  s.hit_log_odds = hit;
-  s.endpoints = first;
-  map.insertScan(s, hornung());
-  s.endpoints = second;
-  map.insertScan(s, hornung());
+  const SemanticMap map = hitThenMiss();
   int seen[3] = {0, 0, 0};
   for (int bx : {0, -8}) {  // the ray's block and one no ray touched
     const SemanticMap::BlockView view = map.blockView(key(bx));
