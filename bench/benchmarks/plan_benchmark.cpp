@@ -108,7 +108,8 @@ struct PlanSamples {
   PlanTimes times() const {
     const std::size_t c = std::max<std::size_t>(1, all_calls);
     const GridViewGainStats w = {work.cells / c,   work.in_view / c, work.rays / c,
-                                 work.visible / c, work.valued / c,  work.bricks_filled / c};
+                                 work.visible / c, work.valued / c,  work.bricks_filled / c,
+                                 work.pass / c,    work.shares / c};
     return {median(total), median(gain), median(coll), median(nodes), median(calls), w};
   }
 };
@@ -181,10 +182,11 @@ void print(const char* what, double range, const PlanTimes& t) {
       std::max(0.0, t.total - t.gain - t.collision), t.nodes);
   if (t.work.cells)
     std::printf(
-        "  per gain call: %zu voxels in range, %zu in view and worth > 0, %zu exact rays, %zu "
-        "counted, %zu newly valued, %zu bricks read\n",
+        "  per gain call: %zu voxels in range, %zu in view, %zu exact rays, %zu counted, %zu "
+        "newly valued, %zu bricks read; visibility pass %zu voxels, %zu with a share of free "
+        "paths\n",
         t.work.cells, t.work.in_view, t.work.rays, t.work.visible, t.work.valued,
-        t.work.bricks_filled);
+        t.work.bricks_filled, t.work.pass, t.work.shares);
 }
 
 }  // namespace

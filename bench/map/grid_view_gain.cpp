@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <array>
 #include <atomic>
+#include <bit>
 #include <cmath>
 #include <limits>
 #include <memory>
@@ -24,9 +25,6 @@ constexpr int kBrickVoxels = kBrickSide * kBrickSide * kBrickSide;
 constexpr std::size_t kMaxBricks = 1u << 14;
 // Largest brick table (one int32 per brick of the workspace); bigger workspaces are not cached.
 constexpr std::size_t kMaxTable = 1u << 24;
-
-constexpr std::uint8_t kAny = 1;  // some monotone lattice path from the origin is free
-constexpr std::uint8_t kAll = 2;  // every one is
 
 // Centres this close (metres) to a frustum bound, or columns this close to a side plane (relative),
 // get the reference's own test: the closed form and the test may round differently there.
@@ -50,16 +48,47 @@ double fastAtan2(double y, double x) {
   return y < 0.0 ? -r : r;
 }
 
-int brickIndex(int x, int y, int z) {
+// A brick's (x, y) column: its occupancy byte, and its values at (column << 3) + (z & 7) (z
+// fastest, so a column's values lie together).
+int brickColumn(int x, int y) {
   constexpr int m = kBrickSide - 1;
-  return (x & m) | ((y & m) << kBrickShift) | ((z & m) << (2 * kBrickShift));
+  return (x & m) | ((y & m) << kBrickShift);
 }
 
 // Occupancy and gain values of 8^3 voxels, read from the map once per revision.
 struct Brick {
-  std::array<std::uint8_t, kBrickVoxels> occupied;
-  std::array<float, kBrickVoxels> value;  // NaN until valued
+  std::array<std::uint8_t, kBrickSide * kBrickSide> occupied;  // per column, bit z & 7
+  std::array<float, kBrickVoxels> value;                       // NaN until valued
 };
+
+// A local column's voxels as bits (bit z & 63 of word z >> 6, z the local index).
+using Word = std::uint64_t;
+constexpr Word bitAt(int z) { return Word(1) << (z & 63); }
+bool testBit(const Word* m, int z) { return (m[z >> 6] >> (z & 63)) & 1u; }
+// The bits of [lo, hi] in word w.
+Word rangeWord(int lo, int hi, int w) {
+  const int a = std::max(lo, 64 * w), b = std::min(hi, 64 * w + 63);
+  if (a > b) return 0;
+  const int n = b - a + 1;
+  return (n == 64 ? ~Word(0) : ((Word(1) << n) - 1)) << (a & 63);
+}
+// a_z = g_z | (p_z & a_{z-1}) for every bit at once (a Kogge-Stone prefix), and the same downward.
+Word smearUp(Word g, Word p) {
+  g |= p & (g << 1), p &= p << 1;
+  g |= p & (g << 2), p &= p << 2;
+  g |= p & (g << 4), p &= p << 4;
+  g |= p & (g << 8), p &= p << 8;
+  g |= p & (g << 16), p &= p << 16;
+  return g | (p & (g << 32));
+}
+Word smearDown(Word g, Word p) {
+  g |= p & (g >> 1), p &= p >> 1;
+  g |= p & (g >> 2), p &= p >> 2;
+  g |= p & (g >> 4), p &= p >> 4;
+  g |= p & (g >> 8), p &= p >> 8;
+  g |= p & (g >> 16), p &= p >> 16;
+  return g | (p & (g >> 32));
+}
 
 // Per thread: the bricks of the workspace (grown by one voxel) one evaluator has touched at one
 // map revision, in a dense table of brick indices.
@@ -115,15 +144,19 @@ struct Interval {
 
 struct GridViewGain::Scratch {
   int nx = 0, ny = 0, nz = 0;
+  int words = 1;  // per column mask: (nz + 63) / 64 words
   VoxelKey lo;
-  std::vector<std::uint8_t> occupied;   // per local cell (filled for the cells in reach)
-  std::vector<std::uint8_t> eff_flags;  // kAny | kAll as a successor sees them (0 if occupied)
-  std::vector<float> eff_fraction;      // share of free paths as a successor sees it
-  std::vector<float> vis_value;         // gain when visible, 0 when not, NaN while pending
-  std::vector<std::uint8_t> vis;        // visible
+  // Per local column (x * ny + y), `words` words each, bit z: occupied; every monotone lattice path
+  // from the origin to the voxel is free (all) / some is (any), as a successor sees them (0 where
+  // occupied); visible (for visibleVoxels). Filled for the columns and z ranges in reach.
+  std::vector<Word> occ_mask, eff_any, eff_all, vis_mask;
+  std::vector<float> eff_fraction;  // per cell: share of free paths, where eff_any but not eff_all
+  std::vector<float> vis_value;     // per cell: gain when visible, 0 when not, NaN while pending
   struct Column {
     std::size_t base;  // cell index of z = 0
+    std::size_t col;   // column index
     int x, y;
+    int k0, k1;              // hull of its intervals
     std::uint32_t iv0, iv1;  // its intervals in `intervals`
   };
   std::vector<Column> columns;  // with some interval, in pass order
@@ -132,11 +165,10 @@ struct GridViewGain::Scratch {
   std::vector<View> views;
   std::vector<std::uint64_t> gate;  // per azimuth bin, the views that may see it
   std::vector<float> own_fraction;
+  std::vector<Word> own_any, own_all, neutral_any, neutral_all, cand, cand_view;
   std::vector<double> prefix;  // one column's running sums
-  std::vector<std::uint8_t> own_flags, need;
-  std::vector<Brick*> column_bricks;
+  std::vector<float*> column_slots;  // per brick along z: the column's values (z & 7 = 0) in it
   std::vector<float> neutral_fraction;
-  std::vector<std::uint8_t> neutral_flags;
   // Voxels visible but not valued yet: cell index, key, cache slot.
   std::vector<std::size_t> pending;
   std::vector<VoxelKey> pending_key;
@@ -235,10 +267,12 @@ void GridViewGain::collect(const Vec3& position, std::span<const double> yaws,
       // A brick is one map block: one block look-up for its voxels.
       const SemanticMap::BlockView block =
           map_.blockView(VoxelKey{{std::uint16_t(x0), std::uint16_t(y0), std::uint16_t(z0)}});
+      brick.occupied.fill(0);
       for (int v = 0; v < kBrickVoxels; ++v) {
         const VoxelKey k{{std::uint16_t(x0 + (v & 7)), std::uint16_t(y0 + ((v >> 3) & 7)),
                           std::uint16_t(z0 + (v >> 6))}};
-        brick.occupied[std::size_t(v)] = block.occupancy(k) == Occupancy::kOccupied;
+        if (block.occupancy(k) == Occupancy::kOccupied)
+          brick.occupied[std::size_t(v & 63)] |= std::uint8_t(1u << (v >> 6));
       }
       brick.value.fill(std::numeric_limits<float>::quiet_NaN());
       index = std::int32_t(cache.pool_used++);
@@ -249,7 +283,7 @@ void GridViewGain::collect(const Vec3& position, std::span<const double> yaws,
   };
   auto occupiedKey = [&](const VoxelKey& k) {
     if (Brick* b = brickAt(k.k[0], k.k[1], k.k[2]))
-      return b->occupied[std::size_t(brickIndex(k.k[0], k.k[1], k.k[2]))] != 0;
+      return ((b->occupied[std::size_t(brickColumn(k.k[0], k.k[1]))] >> (k.k[2] & 7)) & 1u) != 0;
     return occupiedAt(k);
   };
 
@@ -337,21 +371,30 @@ void GridViewGain::collect(const Vec3& position, std::span<const double> yaws,
   s.nz = hi.k[2] - s.lo.k[2] + 1;
   const int n[3] = {s.nx, s.ny, s.nz};
   const std::size_t cells = std::size_t(s.nx) * s.ny * s.nz;
-  if (s.occupied.size() < cells) {
+  s.words = (s.nz + 63) / 64;
+  const int words = s.words;
+  const std::size_t column_words = std::size_t(s.nx) * s.ny * std::size_t(words);
+  if (s.eff_fraction.size() < cells) {
     // Always finite: a weight-0 term reads them.
-    s.occupied.resize(cells, 0);
-    s.eff_flags.resize(cells, 0);
     s.eff_fraction.resize(cells, 0.0f);
     s.vis_value.resize(cells, 0.0f);
-    s.vis.resize(cells, 0);
+  }
+  if (s.occ_mask.size() < column_words) {
+    s.occ_mask.resize(column_words, 0);
+    s.eff_any.resize(column_words, 0);
+    s.eff_all.resize(column_words, 0);
+    s.vis_mask.resize(column_words, 0);
   }
   const std::size_t nzs = std::size_t(s.nz);
   s.own_fraction.assign(nzs, 0.0f);
-  s.own_flags.assign(nzs, 0);
-  s.need.assign(nzs, 0);
   s.prefix.resize(nzs + 1);
   s.neutral_fraction.assign(nzs, 0.0f);
-  s.neutral_flags.assign(nzs, kAll);
+  s.own_any.assign(std::size_t(words), 0);
+  s.own_all.assign(std::size_t(words), 0);
+  s.cand.assign(std::size_t(words), 0);
+  s.cand_view.assign(std::size_t(words), 0);
+  s.neutral_any.assign(std::size_t(words), 0);
+  s.neutral_all.assign(std::size_t(words), ~Word(0));
 
   // Per axis: voxel centres relative to the position, whether they are inside the workspace,
   // and the walk order outward from the origin's voxel.
@@ -389,7 +432,6 @@ void GridViewGain::collect(const Vec3& position, std::span<const double> yaws,
   // The pass covers a slightly larger ball than the candidates: every voxel a candidate's lattice
   // paths or exact ray cross lies in it.
   const double pass2 = (reach + res) * (reach + res);
-  const std::size_t sx = std::size_t(s.ny) * s.nz, sy = std::size_t(s.nz);
   const double* zc = abs_centre[2].data();
   const double inv_res = 1.0 / res;
   const double* rz = rel[2].data();
@@ -406,7 +448,7 @@ void GridViewGain::collect(const Vec3& position, std::span<const double> yaws,
       const bool occ =
           (unsigned(lx) < unsigned(s.nx) && unsigned(ly) < unsigned(s.ny) &&
            unsigned(lz) < unsigned(s.nz))
-              ? s.occupied[std::size_t(lx) * sx + std::size_t(ly) * sy + std::size_t(lz)] != 0
+              ? testBit(s.occ_mask.data() + (std::size_t(lx) * s.ny + std::size_t(ly)) * words, lz)
               : occupiedKey(k);
       if (occ) {
         blocked = true;
@@ -419,9 +461,10 @@ void GridViewGain::collect(const Vec3& position, std::span<const double> yaws,
   // lineFree from inside the local grid: the same walk (the same start, steps and comparisons in
   // the same double arithmetic, so the same voxels) on local cell indices, its state in registers
   // and the axis chosen without branches (the choice is unpredictable).
-  const std::uint8_t* occ_all = s.occupied.data();
-  const std::uint8_t* eff_all = s.eff_flags.data();
-  auto lineFreeLocal = [&](const Vec3& centre, const VoxelKey& target, std::size_t target_cell) {
+  const Word* occ_all = s.occ_mask.data();
+  const Word* eff_all = s.eff_all.data();
+  const std::ptrdiff_t ny_d = s.ny;
+  auto lineFreeLocal = [&](const Vec3& centre, const VoxelKey& target) {
     const Vec3 d = centre - position;
     const double length = d.norm();
     const Vec3 dir = d / length;
@@ -453,8 +496,7 @@ void GridViewGain::collect(const Vec3& position, std::span<const double> yaws,
         u[i] = int(std::floor((position[i] + t * dir[i] - lo_c[i]) * inv_res));
         if (u[i] < std::min(o[i], lt[i]) || u[i] > std::max(o[i], lt[i])) return false;
       }
-      return (eff_all[std::size_t(u[0]) * sx + std::size_t(u[1]) * sy + std::size_t(u[2])] &
-              kAll) != 0;
+      return testBit(eff_all + (std::size_t(u[0]) * s.ny + std::size_t(u[1])) * words, u[2]);
     };
     double t_lo = 0.0, t_hi = length;
     for (int it = 0; it < 3; ++it) {  // to 1/8 of the line: more probes cost more than they skip
@@ -487,17 +529,20 @@ void GridViewGain::collect(const Vec3& position, std::span<const double> yaws,
         }
       }
     }
-    std::ptrdiff_t cell = std::ptrdiff_t(lt[0] - step[0] * left[0]) * std::ptrdiff_t(sx) +
-                          std::ptrdiff_t(lt[1] - step[1] * left[1]) * std::ptrdiff_t(sy) +
-                          std::ptrdiff_t(lt[2] - step[2] * left[2]);
-    const std::ptrdiff_t cs0 = step[0] * std::ptrdiff_t(sx), cs1 = step[1] * std::ptrdiff_t(sy),
-                         cs2 = step[2];
+    // The walk's column (x * ny + y) and z, local.
+    std::ptrdiff_t col = std::ptrdiff_t(lt[0] - step[0] * left[0]) * ny_d +
+                         std::ptrdiff_t(lt[1] - step[1] * left[1]);
+    int z = lt[2] - step[2] * left[2];
+    const std::ptrdiff_t target_col = std::ptrdiff_t(lt[0]) * ny_d + lt[1];
+    const std::ptrdiff_t cs0 = step[0] * ny_d, cs1 = step[1];
+    const int cs2 = step[2];
     double t0 = t_max[0], t1 = t_max[1], t2 = t_max[2];
     const double d0 = t_delta[0], d1 = t_delta[1], d2 = t_delta[2];
     int left0 = left[0], left1 = left[1], left2 = left[2];
     ++st.rays;
-    while (cell != std::ptrdiff_t(target_cell)) {
-      if (occ_all[cell]) return false;
+    while (col != target_col || z != lt[2]) {
+      if ((occ_all[std::size_t(col) * std::size_t(words) + std::size_t(z >> 6)] >> (z & 63)) & 1u)
+        return false;
       const bool a01 = t0 < t1, a02 = t0 < t2, a12 = t1 < t2;
       const bool s0 = a01 & a02, s1 = !a01 & a12, s2 = !(s0 | s1);
       const double tm = s0 ? t0 : (s1 ? t1 : t2);
@@ -505,7 +550,8 @@ void GridViewGain::collect(const Vec3& position, std::span<const double> yaws,
       t0 = s0 ? t0 + d0 : t0;
       t1 = s1 ? t1 + d1 : t1;
       t2 = s2 ? t2 + d2 : t2;
-      cell += s0 ? cs0 : (s1 ? cs1 : cs2);
+      col += s0 ? cs0 : (s1 ? cs1 : 0);
+      z += s2 ? cs2 : 0;
       left0 -= s0;
       left1 -= s1;
       left2 -= s2;
@@ -522,7 +568,17 @@ void GridViewGain::collect(const Vec3& position, std::span<const double> yaws,
                                 ? visibility_.soft_from * visibility_.soft_from
                                 : std::numeric_limits<double>::infinity();
   const int brick_z0 = s.lo.k[2] >> kBrickShift;
-  s.column_bricks.assign(std::size_t((hi.k[2] >> kBrickShift) - brick_z0 + 1), nullptr);
+  s.column_slots.assign(std::size_t((hi.k[2] >> kBrickShift) - brick_z0 + 1), nullptr);
+  // Candidate heights: centre inside the workspace and on the sample lattice.
+  std::vector<Word> ws_z(std::size_t(words), 0);
+  for (int z = 0; z < s.nz; ++z)
+    if (in_ws[2][std::size_t(z)]) ws_z[std::size_t(z >> 6)] |= bitAt(z);
+  Word* own_any = s.own_any.data();
+  Word* own_all = s.own_all.data();
+  Word* cand = s.cand.data();
+  Word* cand_view = s.cand_view.data();
+  float* own_f = s.own_fraction.data();
+  const int w_o = oz >> 6;
 
   for (int x : order[0]) {
     const int dx = std::abs(x - o[0]);
@@ -532,7 +588,8 @@ void GridViewGain::collect(const Vec3& position, std::span<const double> yaws,
       const int dy = std::abs(y - o[1]);
       const double rxy = rx2 + rel[1][std::size_t(y)] * rel[1][std::size_t(y)];
       if (rxy > pass2) continue;
-      const std::size_t base = std::size_t(x) * sx + std::size_t(y) * sy;
+      const std::size_t col = std::size_t(x) * std::size_t(s.ny) + std::size_t(y);
+      const std::size_t base = col * nzs;
       // The pass's z range in this column: outward from the origin's level while inside the ball.
       int zl = oz, zh = oz;
       if (!origin_inside) {  // no pass: every candidate gets a ray
@@ -547,81 +604,147 @@ void GridViewGain::collect(const Vec3& position, std::span<const double> yaws,
         while (zl > 0 && rxy + rz[zl - 1] * rz[zl - 1] <= pass2) --zl;
       }
 
-      // Occupancy of the column from the bricks.
+      // Occupancy bits of the pass's range from the bricks (one byte per brick), and where the
+      // column's values lie in them.
       const int kx = s.lo.k[0] + x, ky = s.lo.k[1] + y;
-      std::uint8_t* occ = s.occupied.data() + base;
+      const int brick_column = brickColumn(kx, ky);
+      Word* occ = s.occ_mask.data() + col * std::size_t(words);
+      std::fill(occ, occ + words, Word(0));
       for (int z = zl; z <= zh;) {
         const int kz = s.lo.k[2] + z;
-        const int run = std::min(zh + 1 - z, kBrickSide - (kz & (kBrickSide - 1)));
+        const int off = kz & (kBrickSide - 1);
+        const int run = std::min(zh + 1 - z, kBrickSide - off);
         Brick* b = brickAt(kx, ky, kz);
-        s.column_bricks[std::size_t((kz >> kBrickShift) - brick_z0)] = b;
+        float*& slots = s.column_slots[std::size_t((kz >> kBrickShift) - brick_z0)];
+        unsigned bits = 0;
         if (b) {
-          const std::uint8_t* src = b->occupied.data() + brickIndex(kx, ky, kz);
-          for (int r = 0; r < run; ++r) occ[z + r] = src[r * kBrickSide * kBrickSide];
+          bits = unsigned(b->occupied[std::size_t(brick_column)]) >> off;
+          slots = b->value.data() + (brick_column << kBrickShift);
         } else {
           for (int r = 0; r < run; ++r)
-            occ[z + r] = occupiedKey(
-                VoxelKey{{std::uint16_t(kx), std::uint16_t(ky), std::uint16_t(kz + r)}});
+            bits |= unsigned(occupiedKey(VoxelKey{
+                        {std::uint16_t(kx), std::uint16_t(ky), std::uint16_t(kz + r)}}))
+                    << r;
+          slots = nullptr;
         }
+        const Word w = Word(bits & ((1u << run) - 1u));
+        occ[z >> 6] |= w << (z & 63);
+        if ((z & 63) + run > 64) occ[(z >> 6) + 1] |= w >> (64 - (z & 63));
         z += run;
       }
 
       // Dynamic programming step: the line to a voxel enters it from the neighbour one step closer
       // to the origin along some axis with a non-zero offset, weighted by how far the voxel lies
-      // from the origin along that axis. An occupied neighbour passes on nothing.
+      // from the origin along that axis. An occupied neighbour passes on nothing. Whether some
+      // (any) or every (all) lattice path is free is decided for the whole column at once on bits;
+      // the share of free paths is computed only where some but not every path is free.
+      Word* ea = s.eff_any.data() + col * std::size_t(words);
+      Word* el = s.eff_all.data() + col * std::size_t(words);
       float* ef = s.eff_fraction.data() + base;
-      std::uint8_t* efl = s.eff_flags.data() + base;
+      const Word *xa = s.neutral_any.data(), *xl = s.neutral_all.data();
+      const Word *ya = xa, *yl = xl;
       const float* xf = s.neutral_fraction.data();
-      const std::uint8_t* xfl = s.neutral_flags.data();
       const float* yf = xf;
-      const std::uint8_t* yfl = xfl;
       if (dx) {
-        const std::size_t b = x > o[0] ? base - sx : base + sx;
-        xf = s.eff_fraction.data() + b;
-        xfl = s.eff_flags.data() + b;
+        const std::size_t c = x > o[0] ? col - std::size_t(s.ny) : col + std::size_t(s.ny);
+        xa = s.eff_any.data() + c * std::size_t(words);
+        xl = s.eff_all.data() + c * std::size_t(words);
+        xf = s.eff_fraction.data() + c * nzs;
       }
       if (dy) {
-        const std::size_t b = y > o[1] ? base - sy : base + sy;
-        yf = s.eff_fraction.data() + b;
-        yfl = s.eff_flags.data() + b;
+        const std::size_t c = y > o[1] ? col - 1 : col + 1;
+        ya = s.eff_any.data() + c * std::size_t(words);
+        yl = s.eff_all.data() + c * std::size_t(words);
+        yf = s.eff_fraction.data() + c * nzs;
       }
-      const float wx = float(dx), wy = float(dy);
-      float* own_f = s.own_fraction.data();
-      std::uint8_t* own_fl = s.own_flags.data();
+      std::fill(own_any, own_any + words, Word(0));
+      std::fill(own_all, own_all + words, Word(0));
       if (!origin_inside) {
-        for (int z = zl; z <= zh; ++z) {
-          own_f[z] = 1.0f;
-          own_fl[z] = kAny | kAll;
-        }
+        for (int w = 0; w < words; ++w) own_any[w] = own_all[w] = rangeWord(zl, zh, w);
       } else {
-        // Upward from the origin's level (that voxel first), then downward from it.
-        for (int dir = 0; dir < 2; ++dir) {
-          float pf = dir ? ef[oz] : 0.0f;
-          std::uint8_t pfl = dir ? efl[oz] : kAll;
-          const int z_step = dir ? -1 : 1, z_end = dir ? zl - 1 : zh + 1;
-          for (int z = dir ? oz - 1 : oz; z != z_end; z += z_step) {
-            const int dz = dir ? oz - z : z - oz;
-            const int sum = dx + dy + dz;
-            float f;
-            std::uint8_t fl;
-            if (sum == 0) {
-              f = 1.0f;
-              fl = kAny | kAll;
-            } else {
-              // The term from the previous voxel of the column last: the pass along z waits on it.
-              const float inv = s.inverse[std::size_t(sum)];
-              f = (wx * xf[z] + wy * yf[z]) * inv + float(dz) * inv * pf;
-              fl = std::uint8_t(((xfl[z] | yfl[z] | pfl) & kAny) | (xfl[z] & yfl[z] & pfl & kAll));
-            }
-            own_f[z] = f;
-            own_fl[z] = fl;
-            const bool o_z = occ[z] != 0;
-            pf = o_z ? 0.0f : f;
-            pfl = o_z ? std::uint8_t(0) : fl;
-            ef[z] = pf;
-            efl[z] = pfl;
+        // Upward from the origin's level (that voxel first): any_z = g_z | (free_{z-1} & any_{z-1})
+        // with g the neighbours' any; all_z = the neighbours' all & free_{z-1} & all_{z-1}.
+        Word carry = 0;
+        bool alive = true;
+        for (int w = w_o; w <= (zh >> 6); ++w) {
+          const Word um = rangeWord(oz, zh, w);
+          Word below_free = (~occ[w] << 1) | (w > 0 ? ~occ[w - 1] >> 63 : Word(0));
+          if (w == w_o) below_free &= ~bitAt(oz);
+          Word g = (xa[w] | ya[w]) & um;
+          if (w == w_o && dx == 0 && dy == 0) g |= bitAt(oz);  // the origin's voxel
+          const Word p = below_free & um;
+          const Word a = smearUp(g | (p & carry), p);
+          own_any[w] = a;
+          carry = a >> 63;
+          if (alive) {
+            const Word m = xl[w] & yl[w] & (below_free | (w == w_o ? bitAt(oz) : Word(0)));
+            const Word t = ~m & um;
+            own_all[w] = t ? um & ((t & (~t + 1)) - 1) : um;
+            alive = t == 0;
           }
         }
+        // Downward from the level below the origin's, the voxel above taking the place of the one
+        // below.
+        if (zl < oz) {
+          carry = 0;
+          alive = testBit(own_all, oz);
+          for (int w = w_o; w >= (zl >> 6); --w) {
+            const Word dm = rangeWord(zl, oz - 1, w);
+            const Word above_free =
+                (~occ[w] >> 1) | (w + 1 < words ? ~occ[w + 1] << 63 : Word(0));
+            Word g = (xa[w] | ya[w]) & dm;
+            if (w == w_o) g |= own_any[w] & bitAt(oz);
+            const Word p = above_free & dm;
+            const Word a = smearDown(g | (p & (carry << 63)), p);
+            own_any[w] |= a & dm;
+            carry = a & 1;
+            if (alive) {
+              const Word m = xl[w] & yl[w] & above_free;
+              const Word t = ~m & dm;
+              if (t) {
+                const int top = 63 - std::countl_zero(t);
+                own_all[w] |= top == 63 ? Word(0) : dm & (~Word(0) << (top + 1));
+                alive = false;
+              } else {
+                own_all[w] |= dm;
+              }
+            }
+          }
+        }
+        for (int w = 0; w < words; ++w) {
+          ea[w] = own_any[w] & ~occ[w];
+          el[w] = own_all[w] & ~occ[w];
+          st.shares += std::size_t(std::popcount(own_any[w] & ~own_all[w]));
+        }
+        st.pass += std::size_t(zh - zl + 1);
+        // Shares of free paths where some but not every path is free, outward from the origin's
+        // level (a voxel's share needs the one before it in the column).
+        const float wx = float(dx), wy = float(dy);
+        auto share = [&](const Word* a, const Word* l, const float* f, int z) {
+          return testBit(l, z) ? 1.0f : (testBit(a, z) ? f[z] : 0.0f);
+        };
+        auto fraction = [&](int z, int dz, int before) {
+          const float inv = s.inverse[std::size_t(dx + dy + dz)];
+          const float prev = dz ? share(ea, el, ef, before) : 0.0f;
+          // The term from the previous voxel of the column last, as the ray mode's thresholds
+          // were measured with.
+          const float f =
+              (wx * share(xa, xl, xf, z) + wy * share(ya, yl, yf, z)) * inv + float(dz) * inv * prev;
+          own_f[z] = f;
+          ef[z] = testBit(occ, z) ? 0.0f : f;
+        };
+        for (int w = w_o; w <= (zh >> 6); ++w)
+          for (Word m = own_any[w] & ~own_all[w] & rangeWord(oz, zh, w); m; m &= m - 1) {
+            const int z = 64 * w + std::countr_zero(m);
+            fraction(z, z - oz, z - 1);
+          }
+        for (int w = w_o; w >= (zl >> 6); --w)
+          for (Word m = own_any[w] & ~own_all[w] & rangeWord(zl, oz - 1, w); m;) {
+            const int top = 63 - std::countl_zero(m);
+            m &= ~bitAt(top);
+            const int z = 64 * w + top;
+            fraction(z, oz - z, z + 1);
+          }
       }
 
       // Candidates: in range and in the workspace.
@@ -631,7 +754,10 @@ void GridViewGain::collect(const Vec3& position, std::span<const double> yaws,
       while (ch >= cl && !(rxy + rz[ch] * rz[ch] <= reach2 && zc[ch] <= workspace_.max[2])) --ch;
       if (cl > ch) continue;
       const bool soft = rxy >= soft_from2;
-      for (int z = cl; z <= ch; ++z) st.cells += in_ws[2][std::size_t(z)];
+      for (int w = 0; w < words; ++w) {
+        cand[w] = rangeWord(cl, ch, w) & ws_z[std::size_t(w)];
+        st.cells += std::size_t(std::popcount(cand[w]));
+      }
 
       // Per view, the interval of candidates in its frustum.
       const double cxw = abs_centre[0][std::size_t(x)], cyw = abs_centre[1][std::size_t(y)];
@@ -703,16 +829,18 @@ void GridViewGain::collect(const Vec3& position, std::span<const double> yaws,
       if (s.column_views.empty()) continue;
 
       // Per yaw, the union of its cameras' intervals (views come in yaw order).
-      Scratch::Column column{base, x, y, std::uint32_t(s.intervals.size()), 0};
-      for (std::size_t i = 0; i < s.column_views.size();) {
-        std::size_t j = i;
-        while (j < s.column_views.size() && s.column_views[j].yaw == s.column_views[i].yaw) ++j;
-        std::sort(s.column_views.begin() + std::ptrdiff_t(i),
-                  s.column_views.begin() + std::ptrdiff_t(j),
-                  [](const Interval& p, const Interval& q) { return p.k0 < q.k0; });
-        Interval cur = s.column_views[i];
+      Scratch::Column column{base, col, x, y, std::numeric_limits<int>::max(), -1,
+                             std::uint32_t(s.intervals.size()), 0};
+      Interval* cv = s.column_views.data();
+      const std::size_t n_cv = s.column_views.size();
+      for (std::size_t i = 0; i < n_cv;) {
+        std::size_t j = i + 1;
+        while (j < n_cv && cv[j].yaw == cv[i].yaw) ++j;
+        for (std::size_t k = i + 1; k < j; ++k)  // a yaw has a few cameras: insertion sort
+          for (std::size_t m = k; m > i && cv[m].k0 < cv[m - 1].k0; --m) std::swap(cv[m], cv[m - 1]);
+        Interval cur = cv[i];
         for (std::size_t k = i + 1; k < j; ++k) {
-          const Interval& next = s.column_views[k];
+          const Interval& next = cv[k];
           if (next.k0 <= cur.k1 + 1) {
             cur.k1 = std::max(cur.k1, next.k1);
           } else {
@@ -724,60 +852,61 @@ void GridViewGain::collect(const Vec3& position, std::span<const double> yaws,
         i = j;
       }
       column.iv1 = std::uint32_t(s.intervals.size());
+      std::fill(cand_view, cand_view + words, Word(0));
+      for (std::uint32_t i = column.iv0; i < column.iv1; ++i) {
+        const Interval& iv = s.intervals[i];
+        column.k0 = std::min(column.k0, iv.k0);
+        column.k1 = std::max(column.k1, iv.k1);
+        for (int w = iv.k0 >> 6; w <= (iv.k1 >> 6); ++w) cand_view[w] |= rangeWord(iv.k0, iv.k1, w);
+      }
       s.columns.push_back(column);
 
-      // Visibility of the voxels some yaw sees; their values, or NaN while not valued.
-      std::uint8_t* need = s.need.data();
-      const Interval* ivs = s.intervals.data();
-      for (std::uint32_t i = column.iv0; i < column.iv1; ++i)
-        std::fill(need + ivs[i].k0, need + ivs[i].k1 + 1, std::uint8_t(1));
+      // Visibility of the candidates some yaw sees; their values, or NaN while not valued.
       float* vis_value = s.vis_value.data() + base;
-      std::uint8_t* vis = s.vis.data() + base;
-      for (int z = cl; z <= ch; ++z) {
-        if (!need[z]) continue;
-        need[z] = 0;
-        vis_value[z] = 0.0f;
-        vis[z] = 0;
-        if (!in_ws[2][std::size_t(z)]) continue;
-        const int kz = s.lo.k[2] + z;
-        Brick* b = s.column_bricks[std::size_t((kz >> kBrickShift) - brick_z0)];
-        float* slot = b ? &b->value[std::size_t(brickIndex(kx, ky, kz))] : nullptr;
-        const float value = slot ? *slot : std::numeric_limits<float>::quiet_NaN();
-        if (skip_zero && value == 0.0f) continue;  // known to add nothing
-        ++st.in_view;
-        const std::uint8_t fl = own_fl[z];
-        bool visible;
-        float weight = s.weight;
-        if (!origin_inside) {
-          visible = false;  // decided by a ray below
-        } else if (!(fl & kAny)) {
-          continue;  // every path blocked: the line is too
-        } else if (fl & kAll) {
-          visible = true;
-        } else {
-          const float f = own_f[z];
-          if (by_hidden && f <= visibility_.hidden) continue;
-          visible = by_visible && f >= visibility_.visible;
-          if (!visible && soft) {  // counted by its share of free paths instead of a ray
-            weight *= f;
+      std::fill(vis_value + column.k0, vis_value + column.k1 + 1, 0.0f);
+      Word* vis = s.vis_mask.data() + col * std::size_t(words);
+      std::fill(vis, vis + words, Word(0));
+      for (int w = 0; w < words; ++w) {
+        Word m = cand_view[w] & cand[w];
+        st.in_view += std::size_t(std::popcount(m));
+        if (origin_inside) m &= own_any[w];  // every path blocked: the line is too
+        for (; m; m &= m - 1) {
+          const int z = 64 * w + std::countr_zero(m);
+          const int kz = s.lo.k[2] + z;
+          float* slots = s.column_slots[std::size_t((kz >> kBrickShift) - brick_z0)];
+          float* slot = slots ? slots + (kz & (kBrickSide - 1)) : nullptr;
+          const float value = slot ? *slot : std::numeric_limits<float>::quiet_NaN();
+          if (skip_zero && value == 0.0f) continue;  // known to add nothing
+          bool visible;
+          float weight = s.weight;
+          if (!origin_inside) {
+            visible = false;  // decided by a ray below
+          } else if ((own_all[w] >> (z & 63)) & 1u) {
             visible = true;
+          } else {
+            const float f = own_f[z];
+            if (by_hidden && f <= visibility_.hidden) continue;
+            visible = by_visible && f >= visibility_.visible;
+            if (!visible && soft) {  // counted by its share of free paths instead of a ray
+              weight *= f;
+              visible = true;
+            }
           }
-        }
-        const VoxelKey key{{std::uint16_t(kx), std::uint16_t(ky), std::uint16_t(kz)}};
-        if (!visible &&
-            !(origin_inside ? lineFreeLocal(Vec3(cxw, cyw, zc[z]), key, base + std::size_t(z))
-                            : lineFree(Vec3(cxw, cyw, zc[z]), key)))
-          continue;
-        ++st.visible;
-        vis[z] = 1;
-        if (std::isnan(value)) {
-          vis_value[z] = value;
-          s.pending.push_back(base + std::size_t(z));
-          s.pending_key.push_back(key);
-          s.pending_slot.push_back(slot);
-          s.pending_weight.push_back(weight);
-        } else {
-          vis_value[z] = value * weight;
+          const VoxelKey key{{std::uint16_t(kx), std::uint16_t(ky), std::uint16_t(kz)}};
+          if (!visible && !(origin_inside ? lineFreeLocal(Vec3(cxw, cyw, zc[z]), key)
+                                          : lineFree(Vec3(cxw, cyw, zc[z]), key)))
+            continue;
+          ++st.visible;
+          vis[w] |= bitAt(z);
+          if (std::isnan(value)) {
+            vis_value[z] = value;
+            s.pending.push_back(base + std::size_t(z));
+            s.pending_key.push_back(key);
+            s.pending_slot.push_back(slot);
+            s.pending_weight.push_back(weight);
+          } else {
+            vis_value[z] = value * weight;
+          }
         }
       }
     }
@@ -812,11 +941,7 @@ void GridViewGain::evaluate(const Vec3& position, std::span<const double> yaws,
     // depends on nothing but that yaw: a yaw gets the same gain alone or in any batch.
     for (const Scratch::Column& c : s.columns) {
       const float* v = s.vis_value.data() + c.base;
-      int k0 = std::numeric_limits<int>::max(), k1 = -1;
-      for (std::uint32_t i = c.iv0; i < c.iv1; ++i) {
-        k0 = std::min(k0, s.intervals[i].k0);
-        k1 = std::max(k1, s.intervals[i].k1);
-      }
+      const int k0 = c.k0, k1 = c.k1;
       // prefix[z - k0] = sum of the values below z: float values summed in double, exact unless
       // their magnitudes span more than about 29 bits.
       double* prefix = s.prefix.data();
@@ -839,7 +964,7 @@ void GridViewGain::visibleVoxels(const Vec3& position, double yaw, const ViewGai
   for (const Scratch::Column& c : s.columns)
     for (std::uint32_t i = c.iv0; i < c.iv1; ++i)
       for (int z = s.intervals[i].k0; z <= s.intervals[i].k1; ++z)
-        if (s.vis[c.base + std::size_t(z)])
+        if (testBit(s.vis_mask.data() + c.col * std::size_t(s.words), z))
           out.push_back(VoxelKey{{std::uint16_t(s.lo.k[0] + c.x), std::uint16_t(s.lo.k[1] + c.y),
                                   std::uint16_t(s.lo.k[2] + z)}});
   std::sort(out.begin(), out.end(),

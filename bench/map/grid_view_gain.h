@@ -75,10 +75,12 @@ struct GridViewGainStats {
   std::size_t visible = 0;  // voxels counted for some yaw
   std::size_t valued = 0;   // gain values computed (not cached)
   std::size_t bricks_filled = 0;
+  std::size_t pass = 0;    // voxels the visibility pass decided (candidates and the voxels around)
+  std::size_t shares = 0;  // of them, with some but not every lattice path free (share computed)
 
   GridViewGainStats& operator+=(const GridViewGainStats& o) {
     cells += o.cells, in_view += o.in_view, rays += o.rays, visible += o.visible;
-    valued += o.valued, bricks_filled += o.bricks_filled;
+    valued += o.valued, bricks_filled += o.bricks_filled, pass += o.pass, shares += o.shares;
     return *this;
   }
 };

@@ -113,6 +113,48 @@ TEST_F(GridGainTest, ExactRaysThroughClutterSeeExactlyTheReferenceVoxels) {
   EXPECT_GT(rays, 1000u) << "the exact rays were hardly exercised";
 }
 
+// The pass keeps a column's visibility as bits, 64 voxels to a word. A tall workspace and a long
+// range make columns of more than 64 voxels, with plates above and below the viewpoints, so that
+// the upward and downward passes carry across words; exact mode must still see exactly the
+// reference's voxels.
+TEST_F(GridGainTest, ColumnsLongerThanOneWordSeeExactlyTheReferenceVoxels) {
+  std::vector<Eigen::Vector3f> endpoints;
+  for (int i = 0; i < 14; ++i)
+    for (int j = 0; j < 14; ++j) {
+      if ((i * j) % 4) endpoints.emplace_back(-2.6f + 0.4f * float(i), -2.6f + 0.4f * float(j), 9.1f);
+      if ((i + j) % 3)
+        endpoints.emplace_back(-2.6f + 0.4f * float(i), -2.6f + 0.4f * float(j), -11.3f);
+    }
+  for (int k = 0; k < 40; ++k) endpoints.emplace_back(1.3f, -0.9f, -12.0f + 0.6f * float(k));
+  insert(Vec3(0.05, 0.02, 0.03), endpoints);
+  insert(Vec3(-0.3, 0.4, -7.9), endpoints);
+  constexpr double kTallRange = 26.0;  // the whole workspace in reach from each viewpoint
+  const CameraIntrinsics k = test::smallIntrinsics(kTallRange);
+  Rig rig;
+  rig.name = "custom";
+  rig.cameras = {bodyCamera("front", k), bodyCamera("up", k, 0.5, Vec3::Zero(), -1.1),
+                 bodyCamera("down", k, -0.4, Vec3::Zero(), 1.1)};
+  const Bounds tall{Vec3(-3, -3, -14), Vec3(3, 3, 14)};
+  const GridViewGain fast(map_, rig, bircher_, tall, 0.0, kExact);
+  const ReferenceViewGain reference(map_, rig, bircher_, tall);
+  int span = 0;  // of the visible voxels' heights, in voxels
+  for (const Vec3& p : {Vec3(0.13, 0.27, 0.31), Vec3(-0.5, -1.0, -8.2), Vec3(0.7, 0.2, 6.5),
+                        Vec3(0.2, -0.3, 12.2)})
+    for (double yaw : {0.0, 2.1, -2.4}) {
+      std::vector<VoxelKey> a, b;
+      fast.visibleVoxels(p, yaw, {}, a);
+      reference.visibleVoxels(p, yaw, {}, b);
+      ASSERT_GT(b.size(), 300u);
+      const auto [lo, hi] = std::minmax_element(
+          b.begin(), b.end(), [](const VoxelKey& x, const VoxelKey& y) { return x.k[2] < y.k[2]; });
+      span = std::max(span, hi->k[2] - lo->k[2]);
+      std::sort(b.begin(), b.end(),
+                [](const VoxelKey& x, const VoxelKey& y) { return x.packed() < y.packed(); });
+      EXPECT_EQ(a, b) << "position " << p.transpose() << " yaw " << yaw;
+    }
+  EXPECT_GT(span, 64) << "the columns fit in one word: the test would be vacuous";
+}
+
 TEST_F(GridGainTest, ExactModeGainsEqualTheReference) {
   buildScene();
   const Rig rig = rig4(0.0);
