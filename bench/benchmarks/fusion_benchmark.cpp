@@ -15,7 +15,8 @@
 //   ours_gaussian_k5     the axial Gaussian model (eqs. 6-7) with K = 5 class fusion
 //   ours_hornung_fast    ours_hornung with the free-space approximation of fusion.free_stride =
 //                        kFastStride (only every kFastStride-th pixel in x and y carves free
-//                        space; every point still marks its end voxel), with its own parity line
+//                        space; every point still marks its end voxel), with its own parity line;
+//                        kFastStride is 2, or NBV_BENCH_FREE_STRIDE to measure another stride
 // At the end it prints the parity of ours_hornung with octomap_exact (free / occupied / unknown
 // per workspace voxel), points/s, ms per scan, insertScan's phase times (FusionProfile of the best
 // iteration), bytes per voxel, memory, and the lines
@@ -38,6 +39,7 @@
 #include <limits>
 #include <map>
 #include <memory>
+#include <stdexcept>
 #include <string>
 #include <vector>
 
@@ -57,7 +59,9 @@ namespace {
 
 constexpr double kResolution = 0.4;
 constexpr int kClasses = 5;
-constexpr int kFastStride = 2;
+// fusion.free_stride of ours_hornung_fast: 2, or NBV_BENCH_FREE_STRIDE (a positive integer; set by
+// main before the scans are prepared).
+int kFastStride = 2;
 
 struct Scan {
   Vec3 origin;
@@ -393,6 +397,14 @@ int main(int argc, char** argv) {
   const bool quick = args.quick;
   int n = args.argc();
   try {
+    if (const char* stride = std::getenv("NBV_BENCH_FREE_STRIDE")) {
+      char* end = nullptr;
+      const long value = std::strtol(stride, &end, 10);
+      if (end == stride || *end != '\0' || value < 1 || value > 64)
+        throw std::invalid_argument(std::string("NBV_BENCH_FREE_STRIDE='") + stride +
+                                    "': need an integer from 1 to 64");
+      nbv::kFastStride = int(value);
+    }
     nbv::prepare(quick);
   } catch (const std::exception& e) {
     std::fprintf(stderr, "fusion_benchmark: %s\n", e.what());

@@ -232,7 +232,8 @@ void viewBox(const View& v, const double lo[3], int size, BoxView& out) {
   }
   out.count = 0;
   auto add = [&](const double p[3]) {
-    out.points[out.count++] = {v.fx * p[0] / p[2] + v.cx, v.fy * p[1] / p[2] + v.cy};
+    const double inv = 1.0 / p[2];
+    out.points[out.count++] = {v.fx * p[0] * inv + v.cx, v.fy * p[1] * inv + v.cy};
   };
   for (int c = 0; c < 8; ++c)
     if (corner[c][2] >= kNear) add(corner[c]);
@@ -250,6 +251,49 @@ void viewBox(const View& v, const double lo[3], int size, BoxView& out) {
       p[2] = kNear;
       add(p);
     }
+}
+
+// The 27 corners of the eight voxels of a 2^3 box, projected once for all eight (a voxel's own
+// viewBox would project its 8 corners: 64 projections against 27). Only when every corner lies in
+// front of the near plane; otherwise each voxel takes viewBox. The corners are the box's corner
+// plus whole voxel steps, so they differ from a voxel's own viewBox by rounding only (~1e-13 px,
+// far inside kPixelMargin, which every test built on a projection keeps).
+struct Lattice {
+  Point2 points[27];
+  double z[27];
+  bool valid = false;
+};
+
+void viewLattice(const View& v, const double lo[3], Lattice& out) {
+  double c0[3], step[3][3];
+  for (int i = 0; i < 3; ++i) {
+    c0[i] = v.r[i][0] * lo[0] + v.r[i][1] * lo[1] + v.r[i][2] * lo[2];
+    for (int a = 0; a < 3; ++a) step[a][i] = v.r[i][a] * v.resolution;
+  }
+  out.valid = false;
+  for (int n = 0; n < 27; ++n) {
+    const int d[3] = {n % 3, (n / 3) % 3, n / 9};
+    double p[3];
+    for (int i = 0; i < 3; ++i) p[i] = c0[i] + d[0] * step[0][i] + d[1] * step[1][i] + d[2] * step[2][i];
+    if (!(p[2] >= kNear)) return;
+    const double inv = 1.0 / p[2];
+    out.points[n] = {v.fx * p[0] * inv + v.cx, v.fy * p[1] * inv + v.cy};
+    out.z[n] = p[2];
+  }
+  out.valid = true;
+}
+
+// A voxel's projection from its 2^3 box's lattice (`child`: bit 0 x, bit 1 y, bit 2 z), the corners
+// in viewBox's order.
+void viewFromLattice(const Lattice& l, int child, BoxView& out) {
+  const int base = (child & 1) + 3 * ((child >> 1) & 1) + 9 * ((child >> 2) & 1);
+  out.count = 8;
+  out.z_min = std::numeric_limits<double>::infinity();
+  for (int c = 0; c < 8; ++c) {
+    const int n = base + (c & 1) + 3 * ((c >> 1) & 1) + 9 * ((c >> 2) & 1);
+    out.points[c] = l.points[n];
+    out.z_min = std::min(out.z_min, l.z[n]);
+  }
 }
 
 // The cells [x0, x1] x [y0, y1] a point set's bounding box touches (with the margin), clipped to
@@ -369,7 +413,9 @@ class BlockDecider {
     return -1;
   }
 
-  void node(const int key[3], int size, const Inherited& parent) {
+  // `lattice`: for a voxel, the projected corners of its 2^3 box (or null), `child` its place there.
+  void node(const int key[3], int size, const Inherited& parent, const Lattice* lattice = nullptr,
+            int child = 0) {
     ++counters.boxes;
     if (size == 1) {
       VoxelKey k;
@@ -384,7 +430,10 @@ class BlockDecider {
     int verdict = decide(b, size, parent.lo, parent.hi, parent.inside);
     if (verdict < 0) {
       if (outsideImage(lo3, size)) return;
-      viewBox(v_, lo3, size, b);
+      if (lattice && lattice->valid)
+        viewFromLattice(*lattice, child, b);
+      else
+        viewBox(v_, lo3, size, b);
       if (b.count == 0) return;
       int r[4];
       bool inside;
@@ -395,10 +444,12 @@ class BlockDecider {
       if (verdict < 0 && size > 1) {
         const int h = size / 2;
         const Inherited mine{lo, hi, inside};
+        Lattice corners;
+        if (size == 2) viewLattice(v_, lo3, corners);
         for (int c = 0; c < 8; ++c) {
           const int child[3] = {key[0] + (c & 1 ? h : 0), key[1] + (c & 2 ? h : 0),
                                 key[2] + (c & 4 ? h : 0)};
-          node(child, h, mine);
+          node(child, h, mine, size == 2 ? &corners : nullptr, c);
         }
         return;
       }
@@ -531,10 +582,12 @@ class BlockDecider {
     bool inside = true;
     for (int i = 0; i < q.n; ++i) {
       const Edge& e = q.edge[i];
-      const double a = e.nx * x0 + e.ny * y0 + e.c, b = e.nx * x1 + e.ny * y0 + e.c;
-      const double c = e.nx * x0 + e.ny * y1 + e.c, d = e.nx * x1 + e.ny * y1 + e.c;
-      if (std::max(std::max(a, b), std::max(c, d)) < -kPixelMargin) return -1;
-      if (std::min(std::min(a, b), std::min(c, d)) <= kPixelMargin) inside = false;
+      // The tile's corners farthest inside and farthest outside the edge (chosen by the normal's
+      // signs; the same sums as at all four corners, so the same extremes).
+      const double x_in = e.nx > 0.0 ? x1 : x0, x_out = e.nx > 0.0 ? x0 : x1;
+      const double y_in = e.ny > 0.0 ? y1 : y0, y_out = e.ny > 0.0 ? y0 : y1;
+      if (e.nx * x_in + e.ny * y_in + e.c < -kPixelMargin) return -1;
+      if (e.nx * x_out + e.ny * y_out + e.c <= kPixelMargin) inside = false;
     }
     return inside && double(level.lo[t]) > q.beyond ? 1 : 0;
   }

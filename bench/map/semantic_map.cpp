@@ -27,7 +27,8 @@
 // - Endpoint voxels fuse the mean class distribution of their rays once per scan: pixels landing in
 //   one voxel in one scan are not independent observations (they share the view and the
 //   segmenter's receptive field), and one update per voxel per scan mirrors the occupancy update.
-//   Sums run in ray order on every path, so even non-constant hit log-odds round the same.
+//   Sums run in ray order on every path (runs of consecutive rays in one voxel summed first, in
+//   fixed chunks of rays: endpoint_runs.h), so even non-constant hit log-odds round the same.
 // - Semantic clamping is relative to the largest class entry: after each update every entry is
 //   raised to at least (max - semantic_clamp), then all are re-expressed against the pivot (pivot
 //   entry 0). Clamping each entry to +/- c against the pivot instead would tie classes that both
@@ -58,6 +59,7 @@
 #include <tuple>
 
 #include "map/bundle_traversal.h"
+#include "map/endpoint_runs.h"
 #include "map/log_odds.h"
 #include "map/ray_keys.h"
 #include "map/ray_marks.h"
@@ -102,6 +104,7 @@ struct SemanticMap::Storage {
   std::vector<double> prob_sum;       // endpoints.size() × K
   std::vector<Eigen::Vector3f> ends;  // where the free part of each free-carving ray ends
   std::vector<std::uint8_t> in_range;
+  std::vector<EndpointRuns> runs;  // per chunk of kEndpointChunk rays (endpoint pass)
   MarkGrid grid;
   BundleScratch bundles;
   ProjectiveScratch projective;
@@ -269,40 +272,41 @@ void SemanticMap::insertScan(const ScanInput& scan, const InverseModel& model) {
 
   // Pass 1: endpoint voxels of in-range rays, with their accumulated hit and class updates, in ray
   // order (so sums round the same on every path). Stamping endpoints first lets pass 2 tell free
-  // from occupied voxels without a key set. Neighbouring pixels mostly share a voxel, so the last
-  // key's slot and the last block are cached.
+  // from occupied voxels without a key set. The rays are grouped into runs of consecutive rays
+  // ending in one voxel (endpoint_runs.h), chunk by chunk (in parallel on the fast path; the
+  // chunks are fixed, so the sums do not depend on the thread count), then each run finds its
+  // voxel's slot, in ray order.
   auto endpoint_pass = [&] {
     const Clock::time_point t0 = Clock::now();
-    VoxelKey last_key;
-    std::uint32_t last_slot = ~std::uint32_t(0);
+    const std::size_t chunks = (n + kEndpointChunk - 1) / kEndpointChunk;
+    if (st.runs.size() < chunks) st.runs.resize(chunks);
+    const double inverse = 1.0 / coder_.resolution();
+    auto find_runs = [&](std::size_t c) {
+      const std::size_t first = c * kEndpointChunk, last = std::min(n, first + kEndpointChunk);
+      // Every ray carves free space: the cut pass has the range tests already.
+      const std::uint8_t* in = scan.free_rays.empty() ? st.in_range.data() + first : nullptr;
+      findEndpointRuns(scan.endpoints, first, last, scan.hit_log_odds, scan.class_probs,
+                       semantic ? num_classes : 0, inverse, origin, max_range, in, st.runs[c]);
+    };
+    if (fast)
+      tbb::parallel_for(tbb::blocked_range<std::size_t>(0, chunks, 1),
+                        [&](const tbb::blocked_range<std::size_t>& r) {
+                          for (std::size_t c = r.begin(); c < r.end(); ++c) find_runs(c);
+                        });
+    else
+      for (std::size_t c = 0; c < chunks; ++c) find_runs(c);
     std::uint64_t code_seen = ~std::uint64_t(0);
     VoxelBlock* block = nullptr;
-    const double inverse = 1.0 / coder_.resolution();
-    std::int32_t keys[3][kRayChunk];
-    std::uint8_t flags[kRayChunk], in[kRayChunk];
-    for (std::size_t i = 0; i < n; ++i) {
-      const std::size_t j = i % kRayChunk;
-      if (j == 0) {  // the next chunk's keys and range tests (vectorised)
-        const std::size_t count = std::min(kRayChunk, n - i);
-        endKeys(scan.endpoints.data() + i, count, inverse, 0.0, keys, flags);
-        // Every ray carves free space: the cut pass has the range tests already.
-        if (!scan.free_rays.empty())
-          inRangeChunk(scan.endpoints.data() + i, count, origin, max_range, in);
-      }
-      const bool within = scan.free_rays.empty() ? st.in_range[i] != 0 : in[j] != 0;
-      if ((flags[j] & kEndOffKeys) || !within) continue;
-      VoxelKey key;
-      for (int a = 0; a < 3; ++a) key.k[a] = std::uint16_t(keys[a][j]);
-      std::uint32_t slot;
-      if (last_slot != ~std::uint32_t(0) && key == last_key) {
-        slot = last_slot;
-      } else {
-        const std::uint64_t code = blockCode(key);
+    for (std::size_t c = 0; c < chunks; ++c) {
+      const EndpointRuns& chunk = st.runs[c];
+      for (std::size_t q = 0; q < chunk.runs.size(); ++q) {
+        const EndpointRun& run = chunk.runs[q];
+        const std::uint64_t code = blockCode(run.key);
         if (code != code_seen) {
-          block = &st.blocks.findOrCreate(key);
+          block = &st.blocks.findOrCreate(run.key);
           code_seen = code;
         }
-        const int index = VoxelBlock::index(key);
+        const int index = VoxelBlock::index(run.key);
         if (block->stamp[index] != scan_id) {
           block->stamp[index] = scan_id;
           block->slot[index] = std::uint32_t(st.endpoints.size());
@@ -311,16 +315,14 @@ void SemanticMap::insertScan(const ScanInput& scan, const InverseModel& model) {
           st.hit_count.push_back(0);
           if (semantic) st.prob_sum.resize(st.prob_sum.size() + num_classes, 0.0);
         }
-        slot = block->slot[index];
-        last_key = key;
-        last_slot = slot;
+        const std::uint32_t slot = block->slot[index];
+        st.hit_sum[slot] += run.hits;
+        st.hit_count[slot] += run.count;
+        if (semantic)
+          for (int k = 0; k < num_classes; ++k)
+            st.prob_sum[std::size_t(slot) * num_classes + k] +=
+                chunk.probs[q * std::size_t(num_classes) + std::size_t(k)];
       }
-      st.hit_sum[slot] += scan.hit_log_odds[i];
-      ++st.hit_count[slot];
-      if (semantic)
-        for (int k = 0; k < num_classes; ++k)
-          st.prob_sum[std::size_t(slot) * num_classes + k] +=
-              scan.class_probs[i * num_classes + std::size_t(k)];
     }
     st.profile.endpoints += seconds(t0, Clock::now());
   };

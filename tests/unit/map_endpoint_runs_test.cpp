@@ -1,0 +1,144 @@
+// findEndpointRuns (endpoint_runs.h) against its definition, written out ray by ray: KeyCoder::key
+// and inRange per ray, a new run wherever the key changes or a ray drops out, sums in ray order.
+// Random scans with long runs (pixels of one surface), rays out of range, on voxel faces, not
+// finite and off the key space; with and without class probabilities and precomputed range tests.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <limits>
+#include <random>
+#include <vector>
+
+#include "map/endpoint_runs.h"
+#include "map/ray_times.h"
+#include "map/voxel_key.h"
+
+namespace nbv {
+namespace {
+
+constexpr double kResolution = 0.4;
+constexpr int kClasses = 3;
+
+struct Scan {
+  Eigen::Vector3f origin{1.3f, -2.1f, 0.7f};
+  double max_range = 6.0;
+  std::vector<Eigen::Vector3f> points;
+  std::vector<float> hits;
+  std::vector<float> probs;  // kClasses per point
+};
+
+// Runs of a few to a few dozen rays on nearby points, so consecutive rays share voxels as a
+// camera's do, plus the awkward cases.
+Scan randomScan(std::uint32_t seed, std::size_t n) {
+  std::mt19937 rng(seed);
+  std::uniform_real_distribution<float> u(-1.0f, 1.0f), hit(0.2f, 1.5f), unit(0.0f, 1.0f);
+  std::uniform_int_distribution<int> length(1, 40), kind(0, 39);
+  Scan s;
+  while (s.points.size() < n) {
+    Eigen::Vector3f p = s.origin + Eigen::Vector3f(u(rng), u(rng), u(rng)) * 7.0f;
+    const int awkward = kind(rng);
+    if (awkward == 0) p[0] = std::numeric_limits<float>::quiet_NaN();
+    if (awkward == 1) p[1] = 1e7f;                                    // off the key space
+    if (awkward == 2) p[2] = float(std::round(p[2] / kResolution) * kResolution);  // on a face
+    for (int r = length(rng); r > 0 && s.points.size() < n; --r) {
+      s.points.push_back(p + Eigen::Vector3f(u(rng), u(rng), u(rng)) * 0.05f);
+      s.hits.push_back(hit(rng));
+      float sum = 0.0f, q[kClasses];
+      for (float& v : q) sum += v = unit(rng) + 0.01f;
+      for (float v : q) s.probs.push_back(v / sum);
+    }
+  }
+  return s;
+}
+
+// The definition, with a forced break at every multiple of `chunk` (runs never cross one).
+EndpointRuns definition(const Scan& s, bool semantic, std::size_t chunk) {
+  const KeyCoder coder(kResolution);
+  EndpointRuns out;
+  bool open = false;
+  for (std::size_t i = 0; i < s.points.size(); ++i) {
+    if (i % chunk == 0) open = false;
+    VoxelKey key;
+    if (!coder.key(s.points[i].cast<double>(), key) ||
+        !inRange(s.points[i], s.origin, s.max_range)) {
+      continue;  // a dropped ray does not end the run: the next ray may continue it
+    }
+    if (!open || !(out.runs.back().key == key)) {
+      out.runs.push_back(EndpointRun{key, 0, 0.0});
+      if (semantic) out.probs.resize(out.probs.size() + kClasses, 0.0);
+      open = true;
+    }
+    EndpointRun& r = out.runs.back();
+    r.hits += double(s.hits[i]);
+    ++r.count;
+    if (semantic)
+      for (int k = 0; k < kClasses; ++k)
+        out.probs[out.probs.size() - kClasses + k] += double(s.probs[i * kClasses + k]);
+  }
+  return out;
+}
+
+EndpointRuns chunked(const Scan& s, bool semantic, bool precomputed_range) {
+  EndpointRuns all, part;
+  std::vector<std::uint8_t> in(s.points.size());
+  for (std::size_t i = 0; i < s.points.size(); ++i)
+    in[i] = inRange(s.points[i], s.origin, s.max_range);
+  for (std::size_t first = 0; first < s.points.size(); first += kEndpointChunk) {
+    const std::size_t last = std::min(s.points.size(), first + kEndpointChunk);
+    findEndpointRuns(s.points, first, last, s.hits,
+                     semantic ? std::span<const float>(s.probs) : std::span<const float>(),
+                     semantic ? kClasses : 0, 1.0 / kResolution, s.origin, s.max_range,
+                     precomputed_range ? in.data() + first : nullptr, part);
+    all.runs.insert(all.runs.end(), part.runs.begin(), part.runs.end());
+    all.probs.insert(all.probs.end(), part.probs.begin(), part.probs.end());
+  }
+  return all;
+}
+
+void expectSame(const EndpointRuns& want, const EndpointRuns& got) {
+  ASSERT_EQ(want.runs.size(), got.runs.size());
+  for (std::size_t q = 0; q < want.runs.size(); ++q) {
+    ASSERT_TRUE(want.runs[q].key == got.runs[q].key) << "run " << q;
+    ASSERT_EQ(want.runs[q].count, got.runs[q].count) << "run " << q;
+    ASSERT_EQ(want.runs[q].hits, got.runs[q].hits) << "run " << q;  // same order: bit for bit
+  }
+  ASSERT_EQ(want.probs, got.probs);
+}
+
+TEST(EndpointRuns, MatchTheDefinitionRayByRay) {
+  for (std::uint32_t seed = 1; seed <= 4; ++seed) {
+    const Scan s = randomScan(seed, 3 * kEndpointChunk + 777);
+    const EndpointRuns want = definition(s, false, kEndpointChunk);
+    // The scan must exercise what the test is about: long runs, and rays that drop out.
+    ASSERT_GT(want.runs.size(), 100u);
+    ASSERT_LT(want.runs.size() * 4, s.points.size());
+    std::size_t kept = 0;
+    for (const EndpointRun& r : want.runs) kept += r.count;
+    ASSERT_LT(kept, s.points.size());
+    expectSame(want, chunked(s, false, false));
+    expectSame(want, chunked(s, false, true));
+  }
+}
+
+TEST(EndpointRuns, SumClassProbabilitiesPerRun) {
+  const Scan s = randomScan(11, 2 * kEndpointChunk + 5);
+  const EndpointRuns want = definition(s, true, kEndpointChunk);
+  ASSERT_EQ(want.probs.size(), want.runs.size() * kClasses);
+  expectSame(want, chunked(s, true, false));
+}
+
+TEST(EndpointRuns, EmptyAndAllOutOfRange) {
+  Scan s = randomScan(5, 300);
+  EndpointRuns out;
+  out.runs.push_back(EndpointRun{});  // stale content must go
+  findEndpointRuns(s.points, 0, 0, s.hits, {}, 0, 1.0 / kResolution, s.origin, s.max_range,
+                   nullptr, out);
+  EXPECT_TRUE(out.runs.empty());
+  s.max_range = 0.0;  // nothing is in range except a point at the origin itself
+  findEndpointRuns(s.points, 0, s.points.size(), s.hits, {}, 0, 1.0 / kResolution, s.origin,
+                   s.max_range, nullptr, out);
+  EXPECT_TRUE(out.runs.empty());
+}
+
+}  // namespace
+}  // namespace nbv
