@@ -579,17 +579,20 @@ class BlockDecider {
         y0 > q.y_hi + kPixelMargin)
       return -1;
     if (!q.proper) return 0;
-    bool inside = true;
+    // "Visited" needs every ray of the tile beyond the voxel and the tile inside the projection;
+    // when the rays do not all pass, only "misses the projection" is left to find.
+    bool inside = double(level.lo[t]) > q.beyond;
     for (int i = 0; i < q.n; ++i) {
       const Edge& e = q.edge[i];
       // The tile's corners farthest inside and farthest outside the edge (chosen by the normal's
       // signs; the same sums as at all four corners, so the same extremes).
-      const double x_in = e.nx > 0.0 ? x1 : x0, x_out = e.nx > 0.0 ? x0 : x1;
-      const double y_in = e.ny > 0.0 ? y1 : y0, y_out = e.ny > 0.0 ? y0 : y1;
+      const double x_in = e.nx > 0.0 ? x1 : x0, y_in = e.ny > 0.0 ? y1 : y0;
       if (e.nx * x_in + e.ny * y_in + e.c < -kPixelMargin) return -1;
+      if (!inside) continue;
+      const double x_out = e.nx > 0.0 ? x0 : x1, y_out = e.ny > 0.0 ? y0 : y1;
       if (e.nx * x_out + e.ny * y_out + e.c <= kPixelMargin) inside = false;
     }
-    return inside && double(level.lo[t]) > q.beyond ? 1 : 0;
+    return inside ? 1 : 0;
   }
 
   // The exact rule for the rays of one cell.
