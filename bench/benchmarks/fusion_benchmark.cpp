@@ -14,17 +14,20 @@
 //   ours_hornung_serial  the serial reference path (parallel_fusion = false)
 //   ours_gaussian_k5     the axial Gaussian model (eqs. 6-7) with K = 5 class fusion
 //   ours_hornung_fast    ours_hornung with the free-space approximation of fusion.free_stride =
-//                        kFastStride (only every kFastStride-th pixel in x and y carves free
-//                        space; every point still marks its end voxel), with its own parity line;
-//                        kFastStride is 2, or NBV_BENCH_FREE_STRIDE to measure another stride
+//                        2 (only every 2nd pixel in x and y carves free space; every point still
+//                        marks its end voxel), with its own parity line; ours_hornung_fast4 the
+//                        same with free_stride = 4
 // At the end it prints the parity of ours_hornung with octomap_exact (free / occupied / unknown
 // per workspace voxel), points/s, ms per scan, insertScan's phase times (FusionProfile of the best
 // iteration), bytes per voxel, memory, and the lines
 //   ratio fusion_vs_octomap <x>, ratio fusion_vs_octomap_discretized <x>,
 //   ratio fusion_1thread_vs_octomap_discretized <x> (ours on one thread, like OctoMap),
 //   parity fusion_vs_octomap <fraction>, and for ours_hornung_fast ratio fusion_fast_vs_octomap,
-//   ratio fusion_fast_vs_octomap_discretized, parity fusion_fast_vs_octomap.
-// `--quick` (or NBV_BENCH_QUICK=1) uses fewer poses and iterations (well under a minute).
+//   ratio fusion_fast_vs_octomap_discretized, parity fusion_fast_vs_octomap (fast4 likewise).
+// Every variant runs three repetitions in random interleaved order (Google Benchmark's
+// --benchmark_enable_random_interleaving; pass --benchmark_repetitions to change) and each variant
+// reports its best iteration, so a machine whose speed drifts during the run treats baselines and
+// ours alike. `--quick` (or NBV_BENCH_QUICK=1) uses fewer poses and iterations (about 3 minutes).
 #include <benchmark/benchmark.h>
 #include <octomap/OcTree.h>
 #include <tbb/global_control.h>
@@ -59,9 +62,10 @@ namespace {
 
 constexpr double kResolution = 0.4;
 constexpr int kClasses = 5;
-// fusion.free_stride of ours_hornung_fast: 2, or NBV_BENCH_FREE_STRIDE (a positive integer; set by
-// main before the scans are prepared).
-int kFastStride = 2;
+// fusion.free_stride of the approximate variants: ours_hornung_fast (and _1thread) and
+// ours_hornung_fast4.
+constexpr int kFreeStrides[] = {2, 4};
+constexpr int kSparse = 2;  // entries of kFreeStrides
 
 struct Scan {
   Vec3 origin;
@@ -70,10 +74,12 @@ struct Scan {
   std::vector<float> class_probs;  // points x kClasses
   double max_range = 20.0;
   ScanProjection projection;  // the camera's image
-  // ours_hornung_fast: the points of every kFastStride-th pixel in x and y (as FrameFusion lists
+  // Per entry of kFreeStrides: the points of every n-th pixel in x and y (as FrameFusion lists
   // them) and the projection of that sub-image.
-  std::vector<std::uint32_t> free_rays;
-  ScanProjection fast_projection;
+  struct Sparse {
+    std::vector<std::uint32_t> free_rays;
+    ScanProjection projection;
+  } sparse[kSparse];
 };
 
 struct Setup {
@@ -124,14 +130,16 @@ void prepare(bool quick) {
         scan.origin = f.world_T_camera.translation();
         scan.max_range = k.max_range;
         scan.projection = cameraProjection(k, f.world_T_camera);
-        scan.fast_projection = cameraProjection(k, f.world_T_camera, kFastStride);
+        for (int q = 0; q < kSparse; ++q)
+          scan.sparse[q].projection = cameraProjection(k, f.world_T_camera, kFreeStrides[q]);
         for (int y = 0; y < f.height; ++y)
           for (int x = 0; x < f.width; ++x) {
             const std::size_t idx = std::size_t(y) * f.width + x;
             const float d = f.depth[idx];
             if (!(d > 0.0f)) continue;
-            if (x % kFastStride == 0 && y % kFastStride == 0)
-              scan.free_rays.push_back(std::uint32_t(scan.points.size()));
+            for (int q = 0; q < kSparse; ++q)
+              if (x % kFreeStrides[q] == 0 && y % kFreeStrides[q] == 0)
+                scan.sparse[q].free_rays.push_back(std::uint32_t(scan.points.size()));
             const Vec3 pc = pixelRay(k, x, y) * double(d);
             scan.points.push_back((f.world_T_camera * pc).cast<float>());
             scan.ranges.push_back(float(pc.norm()));
@@ -209,7 +217,7 @@ void BM_Octomap(benchmark::State& state, bool discretize) {
 }
 
 void insertOurs(SemanticMap& map, const InverseModel& model, const SensorModel* gaussian,
-                bool fast = false) {
+                int sparse = -1) {  // an index of kFreeStrides, or -1: every ray carves
   std::vector<float> hits;
   for (const Scan& scan : setup().scans) {
     hits.resize(scan.points.size());
@@ -223,8 +231,8 @@ void insertOurs(SemanticMap& map, const InverseModel& model, const SensorModel* 
     in.hit_log_odds = hits;
     if (gaussian) in.class_probs = scan.class_probs;
     in.max_range = scan.max_range;
-    in.projection = fast ? &scan.fast_projection : &scan.projection;
-    if (fast) in.free_rays = scan.free_rays;
+    in.projection = sparse >= 0 ? &scan.sparse[sparse].projection : &scan.projection;
+    if (sparse >= 0) in.free_rays = scan.sparse[sparse].free_rays;
     map.insertScan(in, model);
   }
 }
@@ -240,7 +248,7 @@ std::unique_ptr<SensorModel> gaussianSensor() {
 }
 
 void BM_Ours(benchmark::State& state, const char* name, bool gaussian, bool parallel,
-             Traversal traversal, int threads, bool fast) {
+             Traversal traversal, int threads, int sparse) {
   const Setup& s = setup();
   std::unique_ptr<tbb::global_control> limit;
   if (threads > 0)
@@ -252,7 +260,7 @@ void BM_Ours(benchmark::State& state, const char* name, bool gaussian, bool para
   for (auto _ : state) {
     const auto t0 = Clock::now();
     SemanticMap map(mapConfig(gaussian ? kClasses : 0, parallel, traversal));
-    insertOurs(map, model, sensor.get(), fast);
+    insertOurs(map, model, sensor.get(), sparse);
     benchmark::DoNotOptimize(map.observedCount());
     record(name, t0, &map.fusionProfile());
   }
@@ -307,7 +315,7 @@ void report() {
   for (const char* n : {"octomap_exact", "octomap_discretized", "ours_hornung_serial",
                         "ours_hornung_rays", "ours_hornung_bundles", "ours_hornung_1thread",
                         "ours_hornung", "ours_gaussian_k5", "ours_hornung_fast",
-                        "ours_hornung_fast_1thread"})
+                        "ours_hornung_fast_1thread", "ours_hornung_fast4"})
     std::printf("%-20s %8.2f ms/scan %8.2f Mpoints/s\n", n, 1e3 * get(n) / scans,
                 double(s.points) / get(n) / 1e6);
   std::printf("phases, ms/scan: endpoints rays traverse free_update hit_update\n");
@@ -337,9 +345,12 @@ void report() {
   SemanticMap map(mapConfig(0));
   insertOurs(map, hornungOf(tree), nullptr);
   const Parity p = parity(map, tree);
-  SemanticMap fast_map(mapConfig(0));
-  insertOurs(fast_map, hornungOf(tree), nullptr, true);
-  const Parity pf = parity(fast_map, tree);
+  Parity sparse[kSparse];
+  for (int q = 0; q < kSparse; ++q) {
+    SemanticMap fast_map(mapConfig(0));
+    insertOurs(fast_map, hornungOf(tree), nullptr, q);
+    sparse[q] = parity(fast_map, tree);
+  }
   SemanticMap semantic(mapConfig(kClasses));
   const auto sensor = gaussianSensor();
   insertOurs(semantic, sensor->inverseModel(), sensor.get());
@@ -377,16 +388,21 @@ void report() {
   std::printf("ratio fusion_1thread_vs_octomap_discretized %.2f\n",
               get("octomap_discretized") / get("ours_hornung_1thread"));
   std::printf("parity fusion_vs_octomap %.5f\n", double(p.agree) / p.voxels);
-  std::printf(
-      "fast (free_stride %d): workspace voxels agreeing %zu of %zu; known to either %zu, "
-      "agreeing %zu (%.4f)\n",
-      kFastStride, pf.agree, pf.voxels, pf.known, pf.known_agree,
-      double(pf.known_agree) / pf.known);
-  std::printf("ratio fusion_fast_vs_octomap %.2f\n",
-              get("octomap_exact") / get("ours_hornung_fast"));
-  std::printf("ratio fusion_fast_vs_octomap_discretized %.2f\n",
-              get("octomap_discretized") / get("ours_hornung_fast"));
-  std::printf("parity fusion_fast_vs_octomap %.5f\n", double(pf.agree) / pf.voxels);
+  for (int q = 0; q < kSparse; ++q) {
+    const Parity& pf = sparse[q];
+    const std::string name = q == 0 ? "fast" : "fast" + std::to_string(kFreeStrides[q]);
+    const std::string variant = "ours_hornung_" + name;
+    std::printf(
+        "%s (free_stride %d): workspace voxels agreeing %zu of %zu; known to either %zu, "
+        "agreeing %zu (%.4f)\n",
+        name.c_str(), kFreeStrides[q], pf.agree, pf.voxels, pf.known, pf.known_agree,
+        double(pf.known_agree) / pf.known);
+    std::printf("ratio fusion_%s_vs_octomap %.2f\n", name.c_str(),
+                get("octomap_exact") / get(variant.c_str()));
+    std::printf("ratio fusion_%s_vs_octomap_discretized %.2f\n", name.c_str(),
+                get("octomap_discretized") / get(variant.c_str()));
+    std::printf("parity fusion_%s_vs_octomap %.5f\n", name.c_str(), double(pf.agree) / pf.voxels);
+  }
 }
 
 }  // namespace
@@ -397,14 +413,6 @@ int main(int argc, char** argv) {
   const bool quick = args.quick;
   int n = args.argc();
   try {
-    if (const char* stride = std::getenv("NBV_BENCH_FREE_STRIDE")) {
-      char* end = nullptr;
-      const long value = std::strtol(stride, &end, 10);
-      if (end == stride || *end != '\0' || value < 1 || value > 64)
-        throw std::invalid_argument(std::string("NBV_BENCH_FREE_STRIDE='") + stride +
-                                    "': need an integer from 1 to 64");
-      nbv::kFastStride = int(value);
-    }
     nbv::prepare(quick);
   } catch (const std::exception& e) {
     std::fprintf(stderr, "fusion_benchmark: %s\n", e.what());
@@ -423,20 +431,32 @@ int main(int argc, char** argv) {
     bool gaussian, parallel;
     Traversal traversal;
     int threads;  // 0: all
-    bool fast;
-  } variants[] = {{"ours_hornung_serial", false, false, Traversal::kRays, 0, false},
-                  {"ours_hornung_rays", false, true, Traversal::kRays, 0, false},
-                  {"ours_hornung_bundles", false, true, Traversal::kBundles, 0, false},
-                  {"ours_hornung_1thread", false, true, Traversal::kProjective, 1, false},
-                  {"ours_hornung", false, true, Traversal::kProjective, 0, false},
-                  {"ours_gaussian_k5", true, true, Traversal::kProjective, 0, false},
-                  {"ours_hornung_fast", false, true, Traversal::kProjective, 0, true},
-                  {"ours_hornung_fast_1thread", false, true, Traversal::kProjective, 1, true}};
+    int sparse;  // index of kFreeStrides, -1: exact
+  } variants[] = {{"ours_hornung_serial", false, false, Traversal::kRays, 0, -1},
+                  {"ours_hornung_rays", false, true, Traversal::kRays, 0, -1},
+                  {"ours_hornung_bundles", false, true, Traversal::kBundles, 0, -1},
+                  {"ours_hornung_1thread", false, true, Traversal::kProjective, 1, -1},
+                  {"ours_hornung", false, true, Traversal::kProjective, 0, -1},
+                  {"ours_gaussian_k5", true, true, Traversal::kProjective, 0, -1},
+                  {"ours_hornung_fast", false, true, Traversal::kProjective, 0, 0},
+                  {"ours_hornung_fast_1thread", false, true, Traversal::kProjective, 1, 0},
+                  {"ours_hornung_fast4", false, true, Traversal::kProjective, 0, 1}};
   for (const auto& v : variants)
     benchmark::RegisterBenchmark(v.name, nbv::BM_Ours, v.name, v.gaussian, v.parallel, v.traversal,
-                                 v.threads, v.fast)
+                                 v.threads, v.sparse)
         ->Iterations(iters)
         ->Unit(benchmark::kMillisecond);
+  // Three interleaved repetitions unless the command line asks for other repetitions.
+  static char repetitions[] = "--benchmark_repetitions=3";
+  static char interleave[] = "--benchmark_enable_random_interleaving=true";
+  const bool own = std::any_of(args.argv.begin(), args.argv.end(), [](const char* a) {
+    return a && std::strncmp(a, "--benchmark_repetitions", 23) == 0;
+  });
+  if (!own) {
+    args.argv.push_back(repetitions);
+    args.argv.push_back(interleave);
+    n = args.argc();
+  }
   benchmark::Initialize(&n, args.argv.data());
   benchmark::RunSpecifiedBenchmarks();
   benchmark::Shutdown();
