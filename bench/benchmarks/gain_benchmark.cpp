@@ -124,11 +124,12 @@ struct Accuracy {
         "yaw whose reference gain is within 1 %% of the best as the same)\n",
         100.0 * same_best / std::max(1, poses), poses, 100.0 * same_or_tie / std::max(1, poses));
     std::printf(
-        "  %.3f ms/pose (CPU), wall %.3f; per pose: %.0f voxels in range, %.0f in view and worth "
-        "> 0, %.0f exact rays, %.0f counted, %.0f newly valued, %.1f bricks read\n",
+        "  %.3f ms/pose (CPU), wall %.3f; per pose: %.0f voxels in range, %.0f in view, %.0f "
+        "exact rays, %.0f counted, %.0f newly valued, %.1f bricks read, %.0f with a share of free "
+        "paths\n",
         1e3 * cpu * per, 1e3 * wall * per, double(work.cells) * per, double(work.in_view) * per,
         double(work.rays) * per, double(work.visible) * per, double(work.valued) * per,
-        double(work.bricks_filled) * per);
+        double(work.bricks_filled) * per, double(work.shares) * per);
   }
 };
 

@@ -163,7 +163,8 @@ struct GridViewGain::Scratch {
   std::vector<Interval> intervals;
   std::vector<Interval> column_views;  // one column's per-view intervals, before merging
   std::vector<View> views;
-  std::vector<std::uint64_t> gate;  // per azimuth bin, the views that may see it
+  std::vector<std::uint64_t> gate;    // per azimuth bin, the views that may see it
+  std::vector<std::uint64_t> inside;  // of them, those whose side planes it lies well inside
   std::vector<float> own_fraction;
   std::vector<Word> own_any, own_all, neutral_any, neutral_all, cand, cand_view;
   std::vector<double> prefix;  // one column's running sums
@@ -335,6 +336,7 @@ void GridViewGain::collect(const Vec3& position, std::span<const double> yaws,
   // column at least kGateRadius away (widened by the camera's offset from the body and a bin).
   const bool gated = s.views.size() <= 64;
   s.gate.assign(kGateBins, 0);
+  s.inside.assign(kGateBins, 0);
   if (gated) {
     const double bin = 2.0 * std::numbers::pi / kGateBins;
     for (std::size_t i = 0; i < s.views.size(); ++i) {
@@ -354,10 +356,20 @@ void GridViewGain::collect(const Vec3& position, std::span<const double> yaws,
       const int b1 = int(std::floor((to + std::numbers::pi) / bin));
       for (int b = b0; b <= b1; ++b)
         s.gate[std::size_t(((b % kGateBins) + kGateBins) % kGateBins)] |= bit;
+      // Bins whose every column lies inside the wedge with room to spare (the camera's offset, the
+      // azimuth's error and far more than the side tests' tolerance): their side tests would pass.
+      const double inner = std::asin(off / kGateRadius) + 1e-3;
+      const double in_from = axis - half_r + inner, in_to = axis + half_l - inner;
+      const int c0 = int(std::ceil((in_from + std::numbers::pi) / bin));
+      const int c1 = int(std::floor((in_to + std::numbers::pi) / bin)) - 1;
+      for (int b = c0; b <= c1; ++b)
+        s.inside[std::size_t(((b % kGateBins) + kGateBins) % kGateBins)] |= bit;
     }
   }
-  const std::uint64_t all_views =
+  std::uint64_t all_views =
       s.views.size() >= 64 ? ~std::uint64_t(0) : (std::uint64_t(1) << s.views.size()) - 1;
+  for (std::size_t i = 0; i < s.views.size() && i < 64; ++i)
+    if (!(s.views[i].range2 > 0.0)) all_views &= ~(std::uint64_t(1) << i);  // sees nothing
   // The local grid covers the reachable voxels inside the workspace grown by one voxel (lines to
   // centres in the workspace cross voxels at most half a voxel outside it).
   const Vec3 grow = Vec3::Constant(res);
@@ -568,7 +580,12 @@ void GridViewGain::collect(const Vec3& position, std::span<const double> yaws,
                                 ? visibility_.soft_from * visibility_.soft_from
                                 : std::numeric_limits<double>::infinity();
   const int brick_z0 = s.lo.k[2] >> kBrickShift;
-  s.column_slots.assign(std::size_t((hi.k[2] >> kBrickShift) - brick_z0 + 1), nullptr);
+  const std::size_t n_bz = std::size_t((hi.k[2] >> kBrickShift) - brick_z0 + 1);
+  s.column_slots.assign(n_bz, nullptr);
+  // The bricks of the last column's footprint (8 x 8 columns), per brick along z, once looked up.
+  std::vector<Brick*> footprint_brick(n_bz, nullptr);
+  std::vector<std::uint8_t> footprint_has(n_bz, 0);
+  int footprint[2] = {-1, -1};
   // Candidate heights: centre inside the workspace and on the sample lattice.
   std::vector<Word> ws_z(std::size_t(words), 0);
   for (int z = 0; z < s.nz; ++z)
@@ -608,14 +625,24 @@ void GridViewGain::collect(const Vec3& position, std::span<const double> yaws,
       // column's values lie in them.
       const int kx = s.lo.k[0] + x, ky = s.lo.k[1] + y;
       const int brick_column = brickColumn(kx, ky);
+      if ((kx >> kBrickShift) != footprint[0] || (ky >> kBrickShift) != footprint[1]) {
+        footprint[0] = kx >> kBrickShift;
+        footprint[1] = ky >> kBrickShift;
+        std::fill(footprint_has.begin(), footprint_has.end(), std::uint8_t(0));
+      }
       Word* occ = s.occ_mask.data() + col * std::size_t(words);
       std::fill(occ, occ + words, Word(0));
       for (int z = zl; z <= zh;) {
         const int kz = s.lo.k[2] + z;
         const int off = kz & (kBrickSide - 1);
         const int run = std::min(zh + 1 - z, kBrickSide - off);
-        Brick* b = brickAt(kx, ky, kz);
-        float*& slots = s.column_slots[std::size_t((kz >> kBrickShift) - brick_z0)];
+        const std::size_t bz = std::size_t((kz >> kBrickShift) - brick_z0);
+        if (!footprint_has[bz]) {  // the columns of one brick footprint share their bricks
+          footprint_brick[bz] = brickAt(kx, ky, kz);
+          footprint_has[bz] = 1;
+        }
+        Brick* b = footprint_brick[bz];
+        float*& slots = s.column_slots[bz];
         unsigned bits = 0;
         if (b) {
           bits = unsigned(b->occupied[std::size_t(brick_column)]) >> off;
@@ -773,31 +800,33 @@ void GridViewGain::collect(const Vec3& position, std::span<const double> yaws,
         while (b > a && !exactAt(v, b)) --b;
         s.column_views.push_back({v.yaw, a, b});
       };
-      std::uint64_t mask = all_views;
+      std::uint64_t mask = all_views, inside = 0;
       if (gated && rxy >= kGateRadius * kGateRadius) {
         const double az = fastAtan2(rel[1][std::size_t(y)], rel[0][std::size_t(x)]);
         const int b = int((az + std::numbers::pi) * (kGateBins / (2.0 * std::numbers::pi)));
-        mask = s.gate[std::size_t(std::clamp(b, 0, kGateBins - 1))];
+        const std::size_t bin = std::size_t(std::clamp(b, 0, kGateBins - 1));
+        mask &= s.gate[bin];
+        inside = s.inside[bin];
       }
-      for (std::size_t vi = 0; vi < s.views.size(); ++vi) {
-        if (vi < 64 && !((mask >> vi) & 1u)) continue;
-        const View& v = s.views[vi];
-        if (!(v.range2 > 0.0)) continue;
+      auto viewInterval = [&](const View& v, bool surely_inside) {
         if (!v.level) {
           scan(v);
-          continue;
+          return;
         }
         const double wxv = cxw - v.ox, wyv = cyw - v.oy;
         const double h2 = wxv * wxv + wyv * wyv;
-        if (h2 > v.range2 + 1e-6) continue;
-        const double c_x = v.xx * wxv + v.xy * wyv, c_z = v.zx * wxv + v.zy * wyv;
-        const double mag = (std::abs(c_x) + std::abs(c_z)) * (v.fx + v.cx + v.width) + 1e-12;
-        if (c_z < -kSideEps * mag) continue;
-        const double left = v.fx * c_x + v.cx * c_z, right = v.fx * c_x + (v.cx - v.width) * c_z;
-        if (left < -kSideEps * mag || right > kSideEps * mag) continue;
-        if (c_z <= kSideEps * mag || left <= kSideEps * mag || right >= -kSideEps * mag) {
-          scan(v);  // on a side plane: the reference's test per voxel
-          continue;
+        if (h2 > v.range2 + 1e-6) return;
+        const double c_z = v.zx * wxv + v.zy * wyv;
+        if (!surely_inside) {
+          const double c_x = v.xx * wxv + v.xy * wyv;
+          const double mag = (std::abs(c_x) + std::abs(c_z)) * (v.fx + v.cx + v.width) + 1e-12;
+          if (c_z < -kSideEps * mag) return;
+          const double left = v.fx * c_x + v.cx * c_z, right = v.fx * c_x + (v.cx - v.width) * c_z;
+          if (left < -kSideEps * mag || right > kSideEps * mag) return;
+          if (c_z <= kSideEps * mag || left <= kSideEps * mag || right >= -kSideEps * mag) {
+            scan(v);  // on a side plane: the reference's test per voxel
+            return;
+          }
         }
         // Image rows: 0 <= fy * c_y / c_z + cy < height, c_y = a + yz * wz, yz < 0.
         const double a_y = v.yx * wxv + v.yy * wyv;
@@ -806,15 +835,19 @@ void GridViewGain::collect(const Vec3& position, std::span<const double> yaws,
         // The range bounds wz by +-rr; when every candidate lies well inside (the usual case, the
         // range being larger than the workspace is tall) the bound selects the same candidates
         // whether applied or not, and the square root is skipped.
-        const double dz_max =
-            std::max(std::abs(zc[cl] - v.oz), std::abs(zc[ch] - v.oz)) + 2.0 * kBoundEps;
+        const double z_lo = zc[cl] - v.oz, z_hi = zc[ch] - v.oz;
+        const double dz_max = std::max(std::abs(z_lo), std::abs(z_hi)) + 2.0 * kBoundEps;
         double lo_w = lo_v, hi_w = hi_v;
         if (h2 + dz_max * dz_max >= v.range2) {
           const double rr = std::sqrt(std::max(0.0, v.range2 - h2));
           lo_w = std::max(lo_v, -rr);
           hi_w = std::min(hi_v, rr);
         }
-        if (lo_w > hi_w + kBoundEps) continue;
+        if (lo_w > hi_w + kBoundEps) return;
+        if (z_lo > lo_w + kBoundEps && z_hi < hi_w - kBoundEps) {  // every candidate, clear of
+          s.column_views.push_back({v.yaw, cl, ch});               // both bounds
+          return;
+        }
         // First and last candidate with lo_w < wz <= hi_w, boundary centres by the exact test.
         int a = std::clamp(int(std::ceil((lo_w + v.oz - zc[0]) * inv_res)) - 1, cl, ch + 1);
         while (a <= ch && zc[a] - v.oz <= lo_w - kBoundEps) ++a;
@@ -825,7 +858,13 @@ void GridViewGain::collect(const Vec3& position, std::span<const double> yaws,
         while (a <= b && zc[a] - v.oz <= lo_w + kBoundEps && !exactAt(v, a)) ++a;
         while (b >= a && zc[b] - v.oz >= hi_w - kBoundEps && !exactAt(v, b)) --b;
         if (a <= b) s.column_views.push_back({v.yaw, a, b});
+      };
+      for (std::uint64_t m = mask; m; m &= m - 1) {  // views in yaw order
+        const int vi = std::countr_zero(m);
+        viewInterval(s.views[std::size_t(vi)], (inside >> vi) & 1u);
       }
+      for (std::size_t vi = 64; vi < s.views.size(); ++vi)
+        if (s.views[vi].range2 > 0.0) viewInterval(s.views[vi], false);
       if (s.column_views.empty()) continue;
 
       // Per yaw, the union of its cameras' intervals (views come in yaw order).
@@ -869,7 +908,31 @@ void GridViewGain::collect(const Vec3& position, std::span<const double> yaws,
       for (int w = 0; w < words; ++w) {
         Word m = cand_view[w] & cand[w];
         st.in_view += std::size_t(std::popcount(m));
-        if (origin_inside) m &= own_any[w];  // every path blocked: the line is too
+        if (origin_inside) {
+          m &= own_any[w];  // every path blocked: the line is too
+          // Every path free: visible, with the full weight.
+          for (Word sure = m & own_all[w]; sure; sure &= sure - 1) {
+            const int z = 64 * w + std::countr_zero(sure);
+            const int kz = s.lo.k[2] + z;
+            float* slots = s.column_slots[std::size_t((kz >> kBrickShift) - brick_z0)];
+            float* slot = slots ? slots + (kz & (kBrickSide - 1)) : nullptr;
+            const float value = slot ? *slot : std::numeric_limits<float>::quiet_NaN();
+            if (skip_zero && value == 0.0f) continue;  // known to add nothing
+            ++st.visible;
+            vis[w] |= bitAt(z);
+            if (std::isnan(value)) {
+              vis_value[z] = value;
+              s.pending.push_back(base + std::size_t(z));
+              s.pending_key.push_back(
+                  VoxelKey{{std::uint16_t(kx), std::uint16_t(ky), std::uint16_t(kz)}});
+              s.pending_slot.push_back(slot);
+              s.pending_weight.push_back(s.weight);
+            } else {
+              vis_value[z] = value * s.weight;
+            }
+          }
+          m &= ~own_all[w];
+        }
         for (; m; m &= m - 1) {
           const int z = 64 * w + std::countr_zero(m);
           const int kz = s.lo.k[2] + z;
@@ -881,9 +944,7 @@ void GridViewGain::collect(const Vec3& position, std::span<const double> yaws,
           float weight = s.weight;
           if (!origin_inside) {
             visible = false;  // decided by a ray below
-          } else if ((own_all[w] >> (z & 63)) & 1u) {
-            visible = true;
-          } else {
+          } else {  // some but not every path free
             const float f = own_f[z];
             if (by_hidden && f <= visibility_.hidden) continue;
             visible = by_visible && f >= visibility_.visible;
