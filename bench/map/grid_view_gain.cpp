@@ -167,7 +167,7 @@ struct GridViewGain::Scratch {
   std::vector<std::uint64_t> inside;  // of them, those whose side planes it lies well inside
   std::vector<float> own_fraction;
   std::vector<Word> own_any, own_all, neutral_any, neutral_all, cand, cand_view;
-  std::vector<double> prefix;  // one column's running sums
+  std::vector<double> prefix;        // one column's running sums
   std::vector<float*> column_slots;  // per brick along z: the column's values (z & 7 = 0) in it
   std::vector<float> neutral_fraction;
   // Voxels visible but not valued yet: cell index, key, cache slot.
@@ -649,8 +649,8 @@ void GridViewGain::collect(const Vec3& position, std::span<const double> yaws,
           slots = b->value.data() + (brick_column << kBrickShift);
         } else {
           for (int r = 0; r < run; ++r)
-            bits |= unsigned(occupiedKey(VoxelKey{
-                        {std::uint16_t(kx), std::uint16_t(ky), std::uint16_t(kz + r)}}))
+            bits |= unsigned(occupiedKey(
+                        VoxelKey{{std::uint16_t(kx), std::uint16_t(ky), std::uint16_t(kz + r)}}))
                     << r;
           slots = nullptr;
         }
@@ -717,8 +717,7 @@ void GridViewGain::collect(const Vec3& position, std::span<const double> yaws,
           alive = testBit(own_all, oz);
           for (int w = w_o; w >= (zl >> 6); --w) {
             const Word dm = rangeWord(zl, oz - 1, w);
-            const Word above_free =
-                (~occ[w] >> 1) | (w + 1 < words ? ~occ[w + 1] << 63 : Word(0));
+            const Word above_free = (~occ[w] >> 1) | (w + 1 < words ? ~occ[w + 1] << 63 : Word(0));
             Word g = (xa[w] | ya[w]) & dm;
             if (w == w_o) g |= own_any[w] & bitAt(oz);
             const Word p = above_free & dm;
@@ -755,8 +754,8 @@ void GridViewGain::collect(const Vec3& position, std::span<const double> yaws,
           const float prev = dz ? share(ea, el, ef, before) : 0.0f;
           // The term from the previous voxel of the column last, as the ray mode's thresholds
           // were measured with.
-          const float f =
-              (wx * share(xa, xl, xf, z) + wy * share(ya, yl, yf, z)) * inv + float(dz) * inv * prev;
+          const float f = (wx * share(xa, xl, xf, z) + wy * share(ya, yl, yf, z)) * inv +
+                          float(dz) * inv * prev;
           own_f[z] = f;
           ef[z] = testBit(occ, z) ? 0.0f : f;
         };
@@ -868,15 +867,17 @@ void GridViewGain::collect(const Vec3& position, std::span<const double> yaws,
       if (s.column_views.empty()) continue;
 
       // Per yaw, the union of its cameras' intervals (views come in yaw order).
-      Scratch::Column column{base, col, x, y, std::numeric_limits<int>::max(), -1,
-                             std::uint32_t(s.intervals.size()), 0};
+      Scratch::Column column{
+          base, col, x, y, std::numeric_limits<int>::max(), -1, std::uint32_t(s.intervals.size()),
+          0};
       Interval* cv = s.column_views.data();
       const std::size_t n_cv = s.column_views.size();
       for (std::size_t i = 0; i < n_cv;) {
         std::size_t j = i + 1;
         while (j < n_cv && cv[j].yaw == cv[i].yaw) ++j;
         for (std::size_t k = i + 1; k < j; ++k)  // a yaw has a few cameras: insertion sort
-          for (std::size_t m = k; m > i && cv[m].k0 < cv[m - 1].k0; --m) std::swap(cv[m], cv[m - 1]);
+          for (std::size_t m = k; m > i && cv[m].k0 < cv[m - 1].k0; --m)
+            std::swap(cv[m], cv[m - 1]);
         Interval cur = cv[i];
         for (std::size_t k = i + 1; k < j; ++k) {
           const Interval& next = cv[k];
@@ -944,7 +945,7 @@ void GridViewGain::collect(const Vec3& position, std::span<const double> yaws,
           float weight = s.weight;
           if (!origin_inside) {
             visible = false;  // decided by a ray below
-          } else {  // some but not every path free
+          } else {            // some but not every path free
             const float f = own_f[z];
             if (by_hidden && f <= visibility_.hidden) continue;
             visible = by_visible && f >= visibility_.visible;

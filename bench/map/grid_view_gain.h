@@ -12,7 +12,12 @@
 // reference's voxel walk, with its free start (inside the key box of a voxel whose every path is
 // free) taken axis by axis, which leaves the walk's state and result exactly as they were.
 //
-// The pass runs column by column (a column: the voxels of one x, y). For a camera whose image
+// The pass runs column by column (a column: the voxels of one x, y), each column held as bit words
+// (64 voxels a word): occupied, some path free, every path free. Both path flags follow from the
+// neighbour columns' words by a few word operations per column (a prefix along z for the column's
+// own predecessor), so voxels with every path free or none cost nothing per voxel; the fraction is
+// computed only for the voxels in between (about half of them at 15 m on the shipyard map, where
+// an occluder anywhere in a voxel's key box puts it in between). For a camera whose image
 // rows stay level as the UAV turns (no pitch, no roll: the rig presets' cameras), a column's
 // centres inside the frustum form one z interval, found in closed form (side planes decided once
 // per column, image rows and range as bounds on z; centres within 1e-7 m of a bound get the exact

@@ -121,7 +121,8 @@ TEST_F(GridGainTest, ColumnsLongerThanOneWordSeeExactlyTheReferenceVoxels) {
   std::vector<Eigen::Vector3f> endpoints;
   for (int i = 0; i < 14; ++i)
     for (int j = 0; j < 14; ++j) {
-      if ((i * j) % 4) endpoints.emplace_back(-2.6f + 0.4f * float(i), -2.6f + 0.4f * float(j), 9.1f);
+      if ((i * j) % 4)
+        endpoints.emplace_back(-2.6f + 0.4f * float(i), -2.6f + 0.4f * float(j), 9.1f);
       if ((i + j) % 3)
         endpoints.emplace_back(-2.6f + 0.4f * float(i), -2.6f + 0.4f * float(j), -11.3f);
     }
@@ -138,8 +139,8 @@ TEST_F(GridGainTest, ColumnsLongerThanOneWordSeeExactlyTheReferenceVoxels) {
   const GridViewGain fast(map_, rig, bircher_, tall, 0.0, kExact);
   const ReferenceViewGain reference(map_, rig, bircher_, tall);
   int span = 0;  // of the visible voxels' heights, in voxels
-  for (const Vec3& p : {Vec3(0.13, 0.27, 0.31), Vec3(-0.5, -1.0, -8.2), Vec3(0.7, 0.2, 6.5),
-                        Vec3(0.2, -0.3, 12.2)})
+  for (const Vec3& p :
+       {Vec3(0.13, 0.27, 0.31), Vec3(-0.5, -1.0, -8.2), Vec3(0.7, 0.2, 6.5), Vec3(0.2, -0.3, 12.2)})
     for (double yaw : {0.0, 2.1, -2.4}) {
       std::vector<VoxelKey> a, b;
       fast.visibleVoxels(p, yaw, {}, a);
