@@ -323,8 +323,11 @@ void report() {
     const double k = 1e3 / double(std::max<std::size_t>(f.scans, 1));
     std::printf("%-20s %8.2f %6.2f %8.2f %11.2f %10.2f\n", name.c_str(), k * f.endpoints,
                 k * f.rays, k * f.traverse, k * f.free_update, k * f.hit_update);
+    const double per = 1.0 / double(std::max<std::size_t>(f.scans, 1));
+    std::printf("%-20s per scan: %.0f returns in %.0f runs ending in one voxel, %.0f end voxels\n",
+                "", double(s.points) / scans, per * double(f.endpoint_runs),
+                per * double(f.endpoint_voxels));
     if (f.rays_traced == 0) continue;
-    const double per = 1.0 / double(f.scans);
     std::printf("%-20s per scan: %.0f rays traced (%.0f fragile), %.0f exact ties", "",
                 per * double(f.rays_traced), per * double(f.rays_fragile),
                 per * double(f.exact_ties));

@@ -690,12 +690,11 @@ View makeView(const ScanProjection& p, double resolution, const Eigen::Vector3f&
 // the hit mark of its end voxel, and for a near-face ray the shortened length the cells see.
 class CellPass : public RayChunkVisitor {
  public:
-  CellPass(const View& v, PreparedRays& prepared, ProjectiveScratch& s,
-           std::span<const std::uint8_t> hit_ends, double reach, double tail_back)
+  CellPass(const View& v, PreparedRays& prepared, ProjectiveScratch& s, double reach,
+           double tail_back)
       : v_(v),
         prepared_(prepared),
         s_(s),
-        hit_ends_(hit_ends),
         reach_(reach),
         tail_back_(tail_back) {}
 
@@ -708,10 +707,6 @@ class CellPass : public RayChunkVisitor {
       const std::size_t i = first + j;
       std::uint32_t& cell = s_.cell_of[i];
       cell = kNoCell;
-      // A ray ending in range has a finite end inside the grid, so its key is the one the map's
-      // endpoint pass stamps.
-      if (!hit_ends_.empty() && hit_ends_[i] && s_.hits.contains(prepared_.end_key[i]))
-        s_.hits.mark(prepared_.end_key[i]);
       const std::uint8_t kind = prepared_.kind[i];
       if (kind != PreparedRays::kTraced && kind != PreparedRays::kNearFace) continue;
       float& length = prepared_.length[i];
@@ -783,7 +778,6 @@ class CellPass : public RayChunkVisitor {
   const View& v_;
   PreparedRays& prepared_;
   ProjectiveScratch& s_;
-  std::span<const std::uint8_t> hit_ends_;
   double reach_, tail_back_;
 };
 
@@ -846,7 +840,7 @@ double secondsSince(std::chrono::steady_clock::time_point t0) {
 
 bool markRaysProjective(const KeyCoder& coder, const Eigen::Vector3f& origin,
                         std::span<const Eigen::Vector3f> ends,
-                        std::span<const std::uint8_t> hit_ends, const ScanProjection* projection,
+                        std::span<const VoxelKey> hit_keys, const ScanProjection* projection,
                         double reach, MarkGrid& grid, ProjectiveScratch& scratch) {
   const auto t_start = std::chrono::steady_clock::now();
   const double res = coder.resolution();
@@ -859,16 +853,19 @@ bool markRaysProjective(const KeyCoder& coder, const Eigen::Vector3f& origin,
   if (!grid.reset(coder, origin, reach)) return false;
   PreparedRays& prepared = scratch.prepared;
   const std::size_t n = ends.size();
-  const bool use_hits = !hit_ends.empty() && hit_ends.size() == n;
-  if (use_hits) scratch.hits.reset(coder, origin, reach);  // the same box as the grid
+  const bool use_hits = !hit_keys.empty();
+  if (use_hits) {
+    scratch.hits.reset(coder, origin, reach);  // the same box as the grid
+    for (const VoxelKey& key : hit_keys)
+      if (scratch.hits.contains(key)) scratch.hits.markOwned(key);
+  }
   scratch.cell_of.resize(n);
   scratch.true_length.resize(n);
   // A near-face ray's end voxel is entered at most a voxel diagonal before its length: its walk is
   // exact up to twice that.
   const double tail_back = 2.0 * std::sqrt(3.0) * res;
   View v;
-  CellPass cells(v, prepared, scratch, use_hits ? hit_ends : std::span<const std::uint8_t>{}, reach,
-                 tail_back);
+  CellPass cells(v, prepared, scratch, reach, tail_back);
   if (projection) {
     v = makeView(*projection, res, origin);
     // The cells are found in the same pass as the rays' set-up.

@@ -60,7 +60,7 @@ struct ProjectiveScratch {
   };
   std::vector<Tail> tails;         // near-face rays: cells up to a point, then walkTail
   std::vector<float> true_length;  // per ray; set for near-face rays with a cell
-  MarkGrid hits;                   // end voxels of rays that end in range (with hit_ends)
+  MarkGrid hits;                   // the hit_keys inside the grid
   // Pyramid of per-cell length bounds, level 0 = cells; an empty cell has min 0 and max 0.
   struct Level {
     int width = 0, height = 0;
@@ -72,14 +72,14 @@ struct ProjectiveScratch {
 
 // Resets `grid` around `origin` for rays of length up to `reach` (MarkGrid::reset) and marks the
 // union of the voxels OctoMap's traversal crosses on each ray origin -> ends[i] (end voxels
-// excluded). `projection` may be null. `hit_ends` (empty, or one per ray): non-zero when the ray's
-// end voxel gets the occupied update; such voxels are then left unmarked where deciding them
-// would cost (the map skips their free update anyway). Returns false when the grid would leave the
+// excluded). `projection` may be null. `hit_keys`: voxels that get the occupied update in this
+// scan (the end voxels of every return in range, also of rays not in `ends`); they are left
+// unmarked where deciding them would cost (the map skips their free update anyway). Returns false when the grid would leave the
 // key space, a ray leaves it, or the origin lies within a micrometre of a voxel face; the caller
 // then takes another path.
 bool markRaysProjective(const KeyCoder& coder, const Eigen::Vector3f& origin,
                         std::span<const Eigen::Vector3f> ends,
-                        std::span<const std::uint8_t> hit_ends, const ScanProjection* projection,
+                        std::span<const VoxelKey> hit_keys, const ScanProjection* projection,
                         double reach, MarkGrid& grid, ProjectiveScratch& scratch);
 
 }  // namespace nbv

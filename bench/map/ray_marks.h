@@ -56,6 +56,8 @@ struct MarkGrid {
     const std::uint64_t b = bit(key);
     if (!(w.load(std::memory_order_relaxed) & b)) w.fetch_or(b, std::memory_order_relaxed);
   }
+  // mark() for one thread owning the grid (no atomic operation).
+  void markOwned(const VoxelKey& key) { words[word(key)] |= bit(key); }
   bool marked(const VoxelKey& key) const { return words[word(key)] & bit(key); }
   // Key of the first voxel of grid block `block` (index in words / kWordsPerBlock).
   VoxelKey blockOrigin(std::size_t block) const {

@@ -105,6 +105,7 @@ struct SemanticMap::Storage {
   std::vector<Eigen::Vector3f> ends;  // where the free part of each free-carving ray ends
   std::vector<std::uint8_t> in_range;
   std::vector<EndpointRuns> runs;  // per chunk of kEndpointChunk rays (endpoint pass)
+  std::vector<VoxelKey> hit_keys;    // the runs' voxels (fast path)
   MarkGrid grid;
   BundleScratch bundles;
   ProjectiveScratch projective;
@@ -268,33 +269,41 @@ void SemanticMap::insertScan(const ScanInput& scan, const InverseModel& model) {
     cut_rays(0, m);
   st.profile.endpoints += seconds(t_cut, Clock::now());
   const std::span<const Eigen::Vector3f> free_ends = st.ends;
-  const std::span<const std::uint8_t> free_in_range = st.in_range;
 
   // Pass 1: endpoint voxels of in-range rays, with their accumulated hit and class updates, in ray
   // order (so sums round the same on every path). Stamping endpoints first lets pass 2 tell free
   // from occupied voxels without a key set. The rays are grouped into runs of consecutive rays
   // ending in one voxel (endpoint_runs.h), chunk by chunk (in parallel on the fast path; the
-  // chunks are fixed, so the sums do not depend on the thread count), then each run finds its
-  // voxel's slot, in ray order.
+  // chunks are fixed, so the sums do not depend on the thread count); then each run finds its
+  // voxel's slot, in ray order, alongside pass 2 on the fast path.
+  const Clock::time_point t_runs = Clock::now();
+  const std::size_t chunks = (n + kEndpointChunk - 1) / kEndpointChunk;
+  if (st.runs.size() < chunks) st.runs.resize(chunks);
+  auto find_runs = [&](std::size_t c) {
+    const std::size_t first = c * kEndpointChunk, last = std::min(n, first + kEndpointChunk);
+    // Every ray carves free space: the cut pass has the range tests already.
+    const std::uint8_t* in = scan.free_rays.empty() ? st.in_range.data() + first : nullptr;
+    findEndpointRuns(scan.endpoints, first, last, scan.hit_log_odds, scan.class_probs,
+                     semantic ? num_classes : 0, 1.0 / coder_.resolution(), origin, max_range, in,
+                     st.runs[c]);
+  };
+  if (fast)
+    tbb::parallel_for(tbb::blocked_range<std::size_t>(0, chunks, 1),
+                      [&](const tbb::blocked_range<std::size_t>& r) {
+                        for (std::size_t c = r.begin(); c < r.end(); ++c) find_runs(c);
+                      });
+  else
+    for (std::size_t c = 0; c < chunks; ++c) find_runs(c);
+  // The voxels that get the occupied update: pass 2 need not decide them (on every ray, also the
+  // ones that do not carve free space).
+  for (std::size_t c = 0; c < chunks; ++c) st.profile.endpoint_runs += st.runs[c].runs.size();
+  st.hit_keys.clear();
+  if (fast)
+    for (std::size_t c = 0; c < chunks; ++c)
+      for (const EndpointRun& run : st.runs[c].runs) st.hit_keys.push_back(run.key);
+  st.profile.endpoints += seconds(t_runs, Clock::now());
   auto endpoint_pass = [&] {
     const Clock::time_point t0 = Clock::now();
-    const std::size_t chunks = (n + kEndpointChunk - 1) / kEndpointChunk;
-    if (st.runs.size() < chunks) st.runs.resize(chunks);
-    const double inverse = 1.0 / coder_.resolution();
-    auto find_runs = [&](std::size_t c) {
-      const std::size_t first = c * kEndpointChunk, last = std::min(n, first + kEndpointChunk);
-      // Every ray carves free space: the cut pass has the range tests already.
-      const std::uint8_t* in = scan.free_rays.empty() ? st.in_range.data() + first : nullptr;
-      findEndpointRuns(scan.endpoints, first, last, scan.hit_log_odds, scan.class_probs,
-                       semantic ? num_classes : 0, inverse, origin, max_range, in, st.runs[c]);
-    };
-    if (fast)
-      tbb::parallel_for(tbb::blocked_range<std::size_t>(0, chunks, 1),
-                        [&](const tbb::blocked_range<std::size_t>& r) {
-                          for (std::size_t c = r.begin(); c < r.end(); ++c) find_runs(c);
-                        });
-    else
-      for (std::size_t c = 0; c < chunks; ++c) find_runs(c);
     std::uint64_t code_seen = ~std::uint64_t(0);
     VoxelBlock* block = nullptr;
     for (std::size_t c = 0; c < chunks; ++c) {
@@ -324,12 +333,13 @@ void SemanticMap::insertScan(const ScanInput& scan, const InverseModel& model) {
                 chunk.probs[q * std::size_t(num_classes) + std::size_t(k)];
       }
     }
+    st.profile.endpoint_voxels += st.endpoints.size();
     st.profile.endpoints += seconds(t0, Clock::now());
   };
 
   // Pass 2: the voxels the rays cross. Every ray ends within max_range of the origin (in range, or
   // cut there), so the mark grid covers them all. Marking touches only the grid, so on the fast
-  // path it runs alongside pass 1, which touches only the map.
+  // path it runs alongside pass 1's look-ups, which touch only the map.
   bool marked = false;
   auto mark_pass = [&] {
     const Clock::time_point t0 = Clock::now();
@@ -343,7 +353,7 @@ void SemanticMap::insertScan(const ScanInput& scan, const InverseModel& model) {
     };
     if (config_.traversal == Traversal::kProjective) {
       const ProjectiveStats before = st.projective.stats;
-      marked = markRaysProjective(coder_, origin, free_ends, free_in_range, scan.projection,
+      marked = markRaysProjective(coder_, origin, free_ends, st.hit_keys, scan.projection,
                                   max_range, st.grid, st.projective);
       const ProjectiveStats& after = st.projective.stats;
       add(before, after);

@@ -53,6 +53,7 @@ struct FusionProfile {
   std::size_t bundles = 0, bundle_tests = 0;              // bundle path
   std::size_t boxes = 0, voxel_tests = 0, ray_tests = 0;  // projective path
   std::size_t fallbacks = 0;  // scans the projective path handed to the bundle path
+  std::size_t endpoint_runs = 0, endpoint_voxels = 0;  // runs of rays ending in one voxel, voxels
 };
 
 // One camera's measurement, in the world frame.

@@ -233,20 +233,24 @@ TEST(FusionParity, ProjectiveMarksTheUnionOfOctomapWalksOnFans) {
   EXPECT_LT(voxel_tests, boxes);
 }
 
-// With hit_ends, end voxels of rays ending in range may stay unmarked (the map gives them the
-// occupied update); every other voxel of the union is marked, and nothing outside it.
+// With hit_keys, the listed voxels may stay unmarked (the map gives them the occupied update);
+// every other voxel of the union is marked, and nothing outside it. The list holds the end voxels
+// of the rays in range and of rays that carve no free space (not in `ends`), as the map's
+// free_stride mode gives it.
 TEST(FusionParity, ProjectiveSkipsOnlyHitVoxels) {
   const KeyCoder coder(kRes);
   Rng rng(17);
   const Eigen::Vector3f o(0.13f, 0.37f, 1.05f);
   const auto full = fan(o, 0.5, 160, 90, &rng);
   const auto ends = cut(o, full, 6.0f);
-  std::vector<std::uint8_t> hit(ends.size());
+  std::vector<VoxelKey> hit;
   std::set<std::uint64_t> hit_keys;
-  for (std::size_t i = 0; i < ends.size(); ++i) {
-    hit[i] = (full[i] - o).norm() <= 6.0f;
-    if (hit[i]) hit_keys.insert(coder.key(ends[i].cast<double>()).packed());
-  }
+  for (std::size_t i = 0; i < ends.size(); ++i)
+    if ((full[i] - o).norm() <= 6.0f) hit.push_back(coder.key(ends[i].cast<double>()));
+  // Returns that carve no free space: a second, denser fan ending in range.
+  for (const Eigen::Vector3f& p : cut(o, fan(o, 0.45, 200, 110, &rng), 5.5f))
+    hit.push_back(coder.key(p.cast<double>()));
+  for (const VoxelKey& k : hit) hit_keys.insert(k.packed());
   ASSERT_GT(hit_keys.size(), 100u);
   MarkGrid grid;
   ProjectiveScratch scratch;
