@@ -7,10 +7,9 @@
 namespace nbv {
 
 void findEndpointRuns(std::span<const Eigen::Vector3f> endpoints, std::size_t first,
-                      std::size_t last, std::span<const float> hit_log_odds,
-                      std::span<const float> class_probs, int num_classes,
-                      double inverse_resolution, const Eigen::Vector3f& origin, double max_range,
-                      const std::uint8_t* in_range, EndpointRuns& out) {
+                      std::size_t last, const std::uint8_t* in_range,
+                      std::span<const float> hit_log_odds, std::span<const float> class_probs,
+                      int num_classes, double inverse_resolution, EndpointRuns& out) {
   out.runs.clear();
   out.probs.clear();
   const bool semantic = !class_probs.empty() && num_classes > 0;
@@ -19,27 +18,19 @@ void findEndpointRuns(std::span<const Eigen::Vector3f> endpoints, std::size_t fi
   VoxelKey key_open;
   std::uint32_t count = 0;
   double hits = 0.0;
-  auto close = [&](const VoxelKey& key, std::uint32_t c, double h) {
-    EndpointRun r;
-    r.key = key;
-    r.count = c;
-    r.hits = h;
-    out.runs.push_back(r);
-  };
   std::int32_t keys[3][kRayChunk];
-  std::uint8_t flags[kRayChunk], in[kRayChunk];
+  std::uint8_t flags[kRayChunk];
   for (std::size_t c0 = first; c0 < last; c0 += kRayChunk) {
     const std::size_t m = std::min(kRayChunk, last - c0);
     endKeys(endpoints.data() + c0, m, inverse_resolution, 0.0, keys, flags);
-    if (!in_range) inRangeChunk(endpoints.data() + c0, m, origin, max_range, in);
-    const std::uint8_t* within = in_range ? in_range + (c0 - first) : in;
+    const std::uint8_t* within = in_range + (c0 - first);
     for (std::size_t j = 0; j < m; ++j) {
       if ((flags[j] & kEndOffKeys) || !within[j]) continue;
       VoxelKey key;
       for (int a = 0; a < 3; ++a) key.k[a] = std::uint16_t(keys[a][j]);
       const std::size_t i = c0 + j;
       if (count == 0 || !(key == key_open)) {
-        if (count > 0) close(key_open, count, hits);
+        if (count > 0) out.runs.push_back({key_open, count, hits});
         key_open = key;
         count = 0;
         hits = 0.0;
@@ -54,7 +45,7 @@ void findEndpointRuns(std::span<const Eigen::Vector3f> endpoints, std::size_t fi
       }
     }
   }
-  if (count > 0) close(key_open, count, hits);
+  if (count > 0) out.runs.push_back({key_open, count, hits});
 }
 
 }  // namespace nbv

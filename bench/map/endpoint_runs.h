@@ -34,12 +34,11 @@ struct EndpointRuns {
 };
 
 // The runs of rays [first, last): a ray joins when its end point has a key (KeyCoder::key true)
-// and is in range (inRange, or in_range[i - first] != 0 when in_range is given). hit_log_odds has
-// one value per ray of the scan; class_probs is empty or num_classes values per ray.
+// and in_range[i - first] != 0 (OctoMap's range test, inRange). hit_log_odds has one value per ray
+// of the scan; class_probs is empty or num_classes values per ray.
 void findEndpointRuns(std::span<const Eigen::Vector3f> endpoints, std::size_t first,
-                      std::size_t last, std::span<const float> hit_log_odds,
-                      std::span<const float> class_probs, int num_classes,
-                      double inverse_resolution, const Eigen::Vector3f& origin, double max_range,
-                      const std::uint8_t* in_range, EndpointRuns& out);
+                      std::size_t last, const std::uint8_t* in_range,
+                      std::span<const float> hit_log_odds, std::span<const float> class_probs,
+                      int num_classes, double inverse_resolution, EndpointRuns& out);
 
 }  // namespace nbv

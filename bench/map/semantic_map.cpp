@@ -103,7 +103,7 @@ struct SemanticMap::Storage {
   std::vector<std::uint32_t> hit_count;
   std::vector<double> prob_sum;       // endpoints.size() × K
   std::vector<Eigen::Vector3f> ends;  // where the free part of each free-carving ray ends
-  std::vector<std::uint8_t> in_range;
+  std::vector<std::uint8_t> in_range;  // per return: OctoMap's range test
   std::vector<EndpointRuns> runs;  // per chunk of kEndpointChunk rays (endpoint pass)
   std::vector<VoxelKey> hit_keys;    // the runs' voxels (fast path)
   MarkGrid grid;
@@ -232,22 +232,56 @@ void SemanticMap::insertScan(const ScanInput& scan, const InverseModel& model) {
   st.hit_count.clear();
   st.prob_sum.clear();
 
+  const bool fast = config_.parallel_fusion && max_range >= 0.0;
+  auto parallel_or_serial = [&](std::size_t count, std::size_t grain, const auto& body) {
+    if (fast)
+      tbb::parallel_for(tbb::blocked_range<std::size_t>(0, count, grain),
+                        [&](const tbb::blocked_range<std::size_t>& r) { body(r.begin(), r.end()); });
+    else
+      body(std::size_t(0), count);
+  };
+
+  // Pass 1: endpoint voxels of in-range rays, with their accumulated hit and class updates, in ray
+  // order (so sums round the same on every path). Stamping endpoints first lets pass 2 tell free
+  // from occupied voxels without a key set. Per fixed chunk of rays (in parallel on the fast path;
+  // the chunks are fixed, so the sums do not depend on the thread count): OctoMap's range test of
+  // every return, then the runs of consecutive rays ending in one voxel (endpoint_runs.h); then
+  // each run finds its voxel's slot, in ray order, alongside pass 2 on the fast path.
+  const Clock::time_point t_runs = Clock::now();
+  const std::size_t chunks = (n + kEndpointChunk - 1) / kEndpointChunk;
+  if (st.runs.size() < chunks) st.runs.resize(chunks);
+  st.in_range.resize(n);
+  parallel_or_serial(chunks, 1, [&](std::size_t c_first, std::size_t c_last) {
+    for (std::size_t c = c_first; c < c_last; ++c) {
+      const std::size_t first = c * kEndpointChunk, last = std::min(n, first + kEndpointChunk);
+      for (std::size_t i = first; i < last; i += kRayChunk)
+        inRangeChunk(scan.endpoints.data() + i, std::min(kRayChunk, last - i), origin, max_range,
+                     st.in_range.data() + i);
+      findEndpointRuns(scan.endpoints, first, last, st.in_range.data() + first,
+                       scan.hit_log_odds, scan.class_probs, semantic ? num_classes : 0,
+                       1.0 / coder_.resolution(), st.runs[c]);
+    }
+  });
+  // The voxels that get the occupied update: pass 2 need not decide them (on every ray, also the
+  // ones that do not carve free space).
+  st.hit_keys.clear();
+  for (std::size_t c = 0; c < chunks; ++c) {
+    st.profile.endpoint_runs += st.runs[c].runs.size();
+    if (fast)
+      for (const EndpointRun& run : st.runs[c].runs) st.hit_keys.push_back(run.key);
+  }
+
   // Where the free part of the rays that carve free space ends: the end point, or OctoMap's cut
   // point when it is farther than max_range (direction = (p - origin).normalized();
   // end = origin + direction * float(maxrange)). All rays, or the listed ones (ScanInput::
-  // free_rays), so the endpoint pass below tests the range of every return itself.
+  // free_rays).
   const std::size_t m = scan.free_rays.empty() ? n : scan.free_rays.size();
   st.ends.resize(m);
-  st.in_range.resize(m);
-  auto cut_rays = [&](std::size_t first, std::size_t last) {
-    if (scan.free_rays.empty())  // contiguous: the range tests a chunk at a time
-      for (std::size_t c = first; c < last; c += kRayChunk)
-        inRangeChunk(scan.endpoints.data() + c, std::min(kRayChunk, last - c), origin, max_range,
-                     st.in_range.data() + c);
+  parallel_or_serial(m, 8192, [&](std::size_t first, std::size_t last) {
     for (std::size_t j = first; j < last; ++j) {
-      const Eigen::Vector3f& p = scan.endpoints[scan.free_rays.empty() ? j : scan.free_rays[j]];
-      if (!scan.free_rays.empty()) st.in_range[j] = inRange(p, origin, max_range);
-      if (st.in_range[j]) {
+      const std::size_t i = scan.free_rays.empty() ? j : scan.free_rays[j];
+      const Eigen::Vector3f& p = scan.endpoints[i];
+      if (st.in_range[i]) {
         st.ends[j] = p;
         continue;
       }
@@ -258,50 +292,10 @@ void SemanticMap::insertScan(const ScanInput& scan, const InverseModel& model) {
       st.ends[j] =
           Eigen::Vector3f(origin[0] + d[0] * r, origin[1] + d[1] * r, origin[2] + d[2] * r);
     }
-  };
-  const bool fast = config_.parallel_fusion && max_range >= 0.0;
-  const Clock::time_point t_cut = Clock::now();
-  if (fast)
-    tbb::parallel_for(
-        tbb::blocked_range<std::size_t>(0, m, 8192),
-        [&](const tbb::blocked_range<std::size_t>& r) { cut_rays(r.begin(), r.end()); });
-  else
-    cut_rays(0, m);
-  st.profile.endpoints += seconds(t_cut, Clock::now());
+  });
+  st.profile.endpoints += seconds(t_runs, Clock::now());
   const std::span<const Eigen::Vector3f> free_ends = st.ends;
 
-  // Pass 1: endpoint voxels of in-range rays, with their accumulated hit and class updates, in ray
-  // order (so sums round the same on every path). Stamping endpoints first lets pass 2 tell free
-  // from occupied voxels without a key set. The rays are grouped into runs of consecutive rays
-  // ending in one voxel (endpoint_runs.h), chunk by chunk (in parallel on the fast path; the
-  // chunks are fixed, so the sums do not depend on the thread count); then each run finds its
-  // voxel's slot, in ray order, alongside pass 2 on the fast path.
-  const Clock::time_point t_runs = Clock::now();
-  const std::size_t chunks = (n + kEndpointChunk - 1) / kEndpointChunk;
-  if (st.runs.size() < chunks) st.runs.resize(chunks);
-  auto find_runs = [&](std::size_t c) {
-    const std::size_t first = c * kEndpointChunk, last = std::min(n, first + kEndpointChunk);
-    // Every ray carves free space: the cut pass has the range tests already.
-    const std::uint8_t* in = scan.free_rays.empty() ? st.in_range.data() + first : nullptr;
-    findEndpointRuns(scan.endpoints, first, last, scan.hit_log_odds, scan.class_probs,
-                     semantic ? num_classes : 0, 1.0 / coder_.resolution(), origin, max_range, in,
-                     st.runs[c]);
-  };
-  if (fast)
-    tbb::parallel_for(tbb::blocked_range<std::size_t>(0, chunks, 1),
-                      [&](const tbb::blocked_range<std::size_t>& r) {
-                        for (std::size_t c = r.begin(); c < r.end(); ++c) find_runs(c);
-                      });
-  else
-    for (std::size_t c = 0; c < chunks; ++c) find_runs(c);
-  // The voxels that get the occupied update: pass 2 need not decide them (on every ray, also the
-  // ones that do not carve free space).
-  for (std::size_t c = 0; c < chunks; ++c) st.profile.endpoint_runs += st.runs[c].runs.size();
-  st.hit_keys.clear();
-  if (fast)
-    for (std::size_t c = 0; c < chunks; ++c)
-      for (const EndpointRun& run : st.runs[c].runs) st.hit_keys.push_back(run.key);
-  st.profile.endpoints += seconds(t_runs, Clock::now());
   auto endpoint_pass = [&] {
     const Clock::time_point t0 = Clock::now();
     std::uint64_t code_seen = ~std::uint64_t(0);

@@ -1,7 +1,7 @@
 // findEndpointRuns (endpoint_runs.h) against its definition, written out ray by ray: KeyCoder::key
-// and inRange per ray, a new run wherever the key changes or a ray drops out, sums in ray order.
-// Random scans with long runs (pixels of one surface), rays out of range, on voxel faces, not
-// finite and off the key space; with and without class probabilities and precomputed range tests.
+// and inRange per ray, a new run wherever the key changes (a ray that drops out ends none), sums
+// in ray order. Random scans with long runs (pixels of one surface), rays out of range, on voxel
+// faces, not finite and off the key space; with and without class probabilities.
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -78,17 +78,23 @@ EndpointRuns definition(const Scan& s, bool semantic, std::size_t chunk) {
   return out;
 }
 
-EndpointRuns chunked(const Scan& s, bool semantic, bool precomputed_range) {
-  EndpointRuns all, part;
+// OctoMap's range test of every ray (the map computes it with inRangeChunk, which
+// map_ray_chunk_test holds to inRange).
+std::vector<std::uint8_t> rangeTests(const Scan& s) {
   std::vector<std::uint8_t> in(s.points.size());
   for (std::size_t i = 0; i < s.points.size(); ++i)
     in[i] = inRange(s.points[i], s.origin, s.max_range);
+  return in;
+}
+
+EndpointRuns chunked(const Scan& s, bool semantic) {
+  EndpointRuns all, part;
+  const std::vector<std::uint8_t> in = rangeTests(s);
   for (std::size_t first = 0; first < s.points.size(); first += kEndpointChunk) {
     const std::size_t last = std::min(s.points.size(), first + kEndpointChunk);
-    findEndpointRuns(s.points, first, last, s.hits,
+    findEndpointRuns(s.points, first, last, in.data() + first, s.hits,
                      semantic ? std::span<const float>(s.probs) : std::span<const float>(),
-                     semantic ? kClasses : 0, 1.0 / kResolution, s.origin, s.max_range,
-                     precomputed_range ? in.data() + first : nullptr, part);
+                     semantic ? kClasses : 0, 1.0 / kResolution, part);
     all.runs.insert(all.runs.end(), part.runs.begin(), part.runs.end());
     all.probs.insert(all.probs.end(), part.probs.begin(), part.probs.end());
   }
@@ -115,8 +121,7 @@ TEST(EndpointRuns, MatchTheDefinitionRayByRay) {
     std::size_t kept = 0;
     for (const EndpointRun& r : want.runs) kept += r.count;
     ASSERT_LT(kept, s.points.size());
-    expectSame(want, chunked(s, false, false));
-    expectSame(want, chunked(s, false, true));
+    expectSame(want, chunked(s, false));
   }
 }
 
@@ -124,19 +129,20 @@ TEST(EndpointRuns, SumClassProbabilitiesPerRun) {
   const Scan s = randomScan(11, 2 * kEndpointChunk + 5);
   const EndpointRuns want = definition(s, true, kEndpointChunk);
   ASSERT_EQ(want.probs.size(), want.runs.size() * kClasses);
-  expectSame(want, chunked(s, true, false));
+  expectSame(want, chunked(s, true));
 }
 
 TEST(EndpointRuns, EmptyAndAllOutOfRange) {
   Scan s = randomScan(5, 300);
+  std::vector<std::uint8_t> in = rangeTests(s);
   EndpointRuns out;
   out.runs.push_back(EndpointRun{});  // stale content must go
-  findEndpointRuns(s.points, 0, 0, s.hits, {}, 0, 1.0 / kResolution, s.origin, s.max_range,
-                   nullptr, out);
+  findEndpointRuns(s.points, 0, 0, in.data(), s.hits, {}, 0, 1.0 / kResolution, out);
   EXPECT_TRUE(out.runs.empty());
   s.max_range = 0.0;  // nothing is in range except a point at the origin itself
-  findEndpointRuns(s.points, 0, s.points.size(), s.hits, {}, 0, 1.0 / kResolution, s.origin,
-                   s.max_range, nullptr, out);
+  in = rangeTests(s);
+  findEndpointRuns(s.points, 0, s.points.size(), in.data(), s.hits, {}, 0, 1.0 / kResolution,
+                   out);
   EXPECT_TRUE(out.runs.empty());
 }
 
