@@ -215,13 +215,25 @@ void boxDistances(const View& v, const int key[3], int size, double lo[3], doubl
   }
 }
 
-// The box's projection; its distances must be set already (boxDistances, with the same lo).
-void viewBox(const View& v, const double lo[3], int size, BoxView& out) {
-  double c0[3], step[3][3];
+// In the camera frame: the corner lo (relative to the origin) and the steps of `size` voxels along
+// the three world axes (step[axis]).
+void cameraCorner(const View& v, const double lo[3], int size, double c0[3], double step[3][3]) {
   for (int i = 0; i < 3; ++i) {
     c0[i] = v.r[i][0] * lo[0] + v.r[i][1] * lo[1] + v.r[i][2] * lo[2];
     for (int a = 0; a < 3; ++a) step[a][i] = v.r[i][a] * size * v.resolution;
   }
+}
+
+// The image point of a camera-frame point in front of the near plane.
+Point2 project(const View& v, const double p[3]) {
+  const double inv = 1.0 / p[2];
+  return {v.fx * p[0] * inv + v.cx, v.fy * p[1] * inv + v.cy};
+}
+
+// The box's projection; its distances must be set already (boxDistances, with the same lo).
+void viewBox(const View& v, const double lo[3], int size, BoxView& out) {
+  double c0[3], step[3][3];
+  cameraCorner(v, lo, size, c0, step);
   double corner[8][3];
   out.z_min = std::numeric_limits<double>::infinity();
   for (int c = 0; c < 8; ++c) {
@@ -231,10 +243,7 @@ void viewBox(const View& v, const double lo[3], int size, BoxView& out) {
     out.z_min = std::min(out.z_min, corner[c][2]);
   }
   out.count = 0;
-  auto add = [&](const double p[3]) {
-    const double inv = 1.0 / p[2];
-    out.points[out.count++] = {v.fx * p[0] * inv + v.cx, v.fy * p[1] * inv + v.cy};
-  };
+  auto add = [&](const double p[3]) { out.points[out.count++] = project(v, p); };
   for (int c = 0; c < 8; ++c)
     if (corner[c][2] >= kNear) add(corner[c]);
   if (out.z_min >= kNear || out.count == 0) return;
@@ -266,18 +275,15 @@ struct Lattice {
 
 void viewLattice(const View& v, const double lo[3], Lattice& out) {
   double c0[3], step[3][3];
-  for (int i = 0; i < 3; ++i) {
-    c0[i] = v.r[i][0] * lo[0] + v.r[i][1] * lo[1] + v.r[i][2] * lo[2];
-    for (int a = 0; a < 3; ++a) step[a][i] = v.r[i][a] * v.resolution;
-  }
+  cameraCorner(v, lo, 1, c0, step);
   out.valid = false;
   for (int n = 0; n < 27; ++n) {
     const int d[3] = {n % 3, (n / 3) % 3, n / 9};
     double p[3];
-    for (int i = 0; i < 3; ++i) p[i] = c0[i] + d[0] * step[0][i] + d[1] * step[1][i] + d[2] * step[2][i];
+    for (int i = 0; i < 3; ++i)
+      p[i] = c0[i] + d[0] * step[0][i] + d[1] * step[1][i] + d[2] * step[2][i];
     if (!(p[2] >= kNear)) return;
-    const double inv = 1.0 / p[2];
-    out.points[n] = {v.fx * p[0] * inv + v.cx, v.fy * p[1] * inv + v.cy};
+    out.points[n] = project(v, p);
     out.z[n] = p[2];
   }
   out.valid = true;
@@ -686,8 +692,8 @@ View makeView(const ScanProjection& p, double resolution, const Eigen::Vector3f&
   return v;
 }
 
-// Per ray: its cell (the projection of its float direction; kNoCell for rays walked instead),
-// the hit mark of its end voxel, and for a near-face ray the shortened length the cells see.
+// Per ray: its cell (the projection of its float direction; kNoCell for rays walked instead) and,
+// for a near-face ray, the shortened length the cells see.
 class CellPass : public RayChunkVisitor {
  public:
   CellPass(const View& v, PreparedRays& prepared, ProjectiveScratch& s, double reach,

@@ -74,9 +74,9 @@ struct ProjectiveScratch {
 // union of the voxels OctoMap's traversal crosses on each ray origin -> ends[i] (end voxels
 // excluded). `projection` may be null. `hit_keys`: voxels that get the occupied update in this
 // scan (the end voxels of every return in range, also of rays not in `ends`); they are left
-// unmarked where deciding them would cost (the map skips their free update anyway). Returns false when the grid would leave the
-// key space, a ray leaves it, or the origin lies within a micrometre of a voxel face; the caller
-// then takes another path.
+// unmarked where deciding them would cost (the map skips their free update anyway). Returns false
+// when the grid would leave the key space, a ray leaves it, or the origin lies within a
+// micrometre of a voxel face; the caller then takes another path.
 bool markRaysProjective(const KeyCoder& coder, const Eigen::Vector3f& origin,
                         std::span<const Eigen::Vector3f> ends,
                         std::span<const VoxelKey> hit_keys, const ScanProjection* projection,

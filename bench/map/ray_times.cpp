@@ -63,7 +63,7 @@ void endKeys(const Eigen::Vector3f* ends, std::size_t m, double inverse, double 
         const int on_keys = _mm_movemask_ps(
             _mm_castsi128_ps(_mm_and_si128(_mm_cmpgt_epi32(v, below), _mm_cmplt_epi32(v, top))));
         const int safe_lanes = _mm_movemask_ps(safe);
-        if ((safe_lanes & on_keys) == 0xF) continue;  // the usual case: all four done  // the usual case: all four done
+        if ((safe_lanes & on_keys) == 0xF) continue;  // the usual case: all four done
         for (int h = 0; h < 4; ++h) {
           if (!((safe_lanes >> h) & 1))
             exact(j + std::size_t(h), k);

@@ -76,8 +76,9 @@ struct PreparedRays {
 // Rays are prepared in chunks of this many.
 constexpr std::size_t kRayChunk = 256;
 
-// End keys of up to kRayChunk points, two at a time in SSE2, bit for bit KeyCoder::key (with
-// inverse = 1 / resolution): key[axis][j] = floor(inverse * ends[j][axis]) + kMaxValue. flags[j]:
+// End keys of up to kRayChunk points, bit for bit KeyCoder::key (with inverse = 1 / resolution):
+// key[axis][j] = floor(inverse * ends[j][axis]) + kMaxValue; four at a time in float (SSE) where
+// that is provably the double result, else KeyCoder's double arithmetic. flags[j]:
 // kEndOffKeys when a coordinate is not finite or off the 16-bit key space (KeyCoder::key false),
 // kEndNearFace when the point lies within `margin` (in voxels) of a face of its voxel.
 constexpr std::uint8_t kEndOffKeys = 1, kEndNearFace = 2;
