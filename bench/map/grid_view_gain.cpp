@@ -170,11 +170,14 @@ struct GridViewGain::Scratch {
   std::vector<double> prefix;        // one column's running sums
   std::vector<float*> column_slots;  // per brick along z: the column's values (z & 7 = 0) in it
   std::vector<float> neutral_fraction;
-  // Voxels visible but not valued yet: cell index, key, cache slot.
-  std::vector<std::size_t> pending;
-  std::vector<VoxelKey> pending_key;
-  std::vector<float*> pending_slot;
-  std::vector<float> pending_weight;  // what a pending voxel's value counts with
+  // Voxels visible but not valued yet.
+  struct Pending {
+    std::size_t cell;
+    VoxelKey key;
+    float* slot;   // its value's place in the brick cache, or null
+    float weight;  // what its value counts with
+  };
+  std::vector<Pending> pending;
   GainInputs inputs;
   std::vector<float> out;
   std::vector<float> inverse;  // 1 / n
@@ -220,9 +223,6 @@ void GridViewGain::collect(const Vec3& position, std::span<const double> yaws,
   s.columns.clear();
   s.intervals.clear();
   s.pending.clear();
-  s.pending_key.clear();
-  s.pending_slot.clear();
-  s.pending_weight.clear();
   s.weight = float(visibility_.stride * visibility_.stride * visibility_.stride);
   const KeyCoder& coder = map_.coder();
   const double res = coder.resolution();
@@ -906,6 +906,24 @@ void GridViewGain::collect(const Vec3& position, std::span<const double> yaws,
       std::fill(vis_value + column.k0, vis_value + column.k1 + 1, 0.0f);
       Word* vis = s.vis_mask.data() + col * std::size_t(words);
       std::fill(vis, vis + words, Word(0));
+      // The cached value of the candidate at z (NaN while not valued) and its cache slot.
+      auto cached = [&](int z, float*& slot) {
+        const int kz = s.lo.k[2] + z;
+        float* slots = s.column_slots[std::size_t((kz >> kBrickShift) - brick_z0)];
+        slot = slots ? slots + (kz & (kBrickSide - 1)) : nullptr;
+        return slot ? *slot : std::numeric_limits<float>::quiet_NaN();
+      };
+      // A visible candidate: its bit, and its value times `weight` (or valued later).
+      auto count = [&](int w, int z, float value, float* slot, float weight) {
+        ++st.visible;
+        vis[w] |= bitAt(z);
+        vis_value[z] = std::isnan(value) ? value : value * weight;
+        if (std::isnan(value))
+          s.pending.push_back(
+              {base + std::size_t(z),
+               VoxelKey{{std::uint16_t(kx), std::uint16_t(ky), std::uint16_t(s.lo.k[2] + z)}},
+               slot, weight});
+      };
       for (int w = 0; w < words; ++w) {
         Word m = cand_view[w] & cand[w];
         st.in_view += std::size_t(std::popcount(m));
@@ -914,32 +932,18 @@ void GridViewGain::collect(const Vec3& position, std::span<const double> yaws,
           // Every path free: visible, with the full weight.
           for (Word sure = m & own_all[w]; sure; sure &= sure - 1) {
             const int z = 64 * w + std::countr_zero(sure);
-            const int kz = s.lo.k[2] + z;
-            float* slots = s.column_slots[std::size_t((kz >> kBrickShift) - brick_z0)];
-            float* slot = slots ? slots + (kz & (kBrickSide - 1)) : nullptr;
-            const float value = slot ? *slot : std::numeric_limits<float>::quiet_NaN();
+            float* slot;
+            const float value = cached(z, slot);
             if (skip_zero && value == 0.0f) continue;  // known to add nothing
-            ++st.visible;
-            vis[w] |= bitAt(z);
-            if (std::isnan(value)) {
-              vis_value[z] = value;
-              s.pending.push_back(base + std::size_t(z));
-              s.pending_key.push_back(
-                  VoxelKey{{std::uint16_t(kx), std::uint16_t(ky), std::uint16_t(kz)}});
-              s.pending_slot.push_back(slot);
-              s.pending_weight.push_back(s.weight);
-            } else {
-              vis_value[z] = value * s.weight;
-            }
+            count(w, z, value, slot, s.weight);
           }
           m &= ~own_all[w];
         }
         for (; m; m &= m - 1) {
           const int z = 64 * w + std::countr_zero(m);
           const int kz = s.lo.k[2] + z;
-          float* slots = s.column_slots[std::size_t((kz >> kBrickShift) - brick_z0)];
-          float* slot = slots ? slots + (kz & (kBrickSide - 1)) : nullptr;
-          const float value = slot ? *slot : std::numeric_limits<float>::quiet_NaN();
+          float* slot;
+          const float value = cached(z, slot);
           if (skip_zero && value == 0.0f) continue;  // known to add nothing
           bool visible;
           float weight = s.weight;
@@ -958,17 +962,7 @@ void GridViewGain::collect(const Vec3& position, std::span<const double> yaws,
           if (!visible && !(origin_inside ? lineFreeLocal(Vec3(cxw, cyw, zc[z]), key)
                                           : lineFree(Vec3(cxw, cyw, zc[z]), key)))
             continue;
-          ++st.visible;
-          vis[w] |= bitAt(z);
-          if (std::isnan(value)) {
-            vis_value[z] = value;
-            s.pending.push_back(base + std::size_t(z));
-            s.pending_key.push_back(key);
-            s.pending_slot.push_back(slot);
-            s.pending_weight.push_back(weight);
-          } else {
-            vis_value[z] = value * weight;
-          }
+          count(w, z, value, slot, weight);
         }
       }
     }
@@ -979,11 +973,12 @@ void GridViewGain::valuePending(Scratch& s) const {
   if (s.pending.empty()) return;
   const std::size_t n_p = s.pending.size();
   s.inputs.clear();
-  for (const VoxelKey& key : s.pending_key) s.inputs.add(map_, gain_, key, map_.state(key));
+  for (const Scratch::Pending& p : s.pending) s.inputs.add(map_, gain_, p.key, map_.state(p.key));
   s.inputs.evaluate(map_, gain_, s.out);
   for (std::size_t j = 0; j < n_p; ++j) {
-    s.vis_value[s.pending[j]] = s.out[j] * s.pending_weight[j];
-    if (s.pending_slot[j]) *s.pending_slot[j] = s.out[j];
+    const Scratch::Pending& p = s.pending[j];
+    s.vis_value[p.cell] = s.out[j] * p.weight;
+    if (p.slot) *p.slot = s.out[j];
   }
   stats().valued += n_p;
 }
