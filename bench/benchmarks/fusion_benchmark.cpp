@@ -27,7 +27,7 @@
 // Every variant runs three repetitions in random interleaved order (Google Benchmark's
 // --benchmark_enable_random_interleaving; pass --benchmark_repetitions to change) and each variant
 // reports its best iteration, so a machine whose speed drifts during the run treats baselines and
-// ours alike. `--quick` (or NBV_BENCH_QUICK=1) uses fewer poses and iterations (about 3 minutes).
+// ours alike. `--quick` (or NBV_BENCH_QUICK=1) uses fewer poses and iterations (about a minute).
 #include <benchmark/benchmark.h>
 #include <octomap/OcTree.h>
 #include <tbb/global_control.h>
@@ -42,7 +42,6 @@
 #include <limits>
 #include <map>
 #include <memory>
-#include <stdexcept>
 #include <string>
 #include <vector>
 
@@ -65,7 +64,7 @@ constexpr int kClasses = 5;
 // fusion.free_stride of the approximate variants: ours_hornung_fast (and _1thread) and
 // ours_hornung_fast4.
 constexpr int kFreeStrides[] = {2, 4};
-constexpr int kSparse = 2;  // entries of kFreeStrides
+constexpr int kSparse = int(std::size(kFreeStrides));
 
 struct Scan {
   Vec3 origin;
@@ -320,10 +319,9 @@ void report() {
                 double(s.points) / get(n) / 1e6);
   std::printf("phases, ms/scan: endpoints rays traverse free_update hit_update\n");
   for (const auto& [name, f] : bestProfiles()) {
-    const double k = 1e3 / double(std::max<std::size_t>(f.scans, 1));
+    const double per = 1.0 / double(std::max<std::size_t>(f.scans, 1)), k = 1e3 * per;
     std::printf("%-20s %8.2f %6.2f %8.2f %11.2f %10.2f\n", name.c_str(), k * f.endpoints,
                 k * f.rays, k * f.traverse, k * f.free_update, k * f.hit_update);
-    const double per = 1.0 / double(std::max<std::size_t>(f.scans, 1));
     std::printf("%-20s per scan: %.0f returns in %.0f runs ending in one voxel, %.0f end voxels\n",
                 "", double(s.points) / scans, per * double(f.endpoint_runs),
                 per * double(f.endpoint_voxels));
