@@ -16,7 +16,9 @@
 //   ours_hornung_fast    ours_hornung with the free-space approximation of fusion.free_stride =
 //                        2 (only every 2nd pixel in x and y carves free space; every point still
 //                        marks its end voxel), with its own parity line; ours_hornung_fast4 the
-//                        same with free_stride = 4
+//                        same with free_stride = 4, whose 8.7k rays per scan the default
+//                        traversal (kAuto) walks one by one; ours_hornung_fast4_boxes forces the
+//                        box pass on them instead (the same map), to show the choice
 // At the end it prints the parity of ours_hornung with octomap_exact (free / occupied / unknown
 // per workspace voxel), points/s, ms per scan, insertScan's phase times (FusionProfile of the best
 // iteration), bytes per voxel, memory, and the lines
@@ -174,7 +176,7 @@ InverseModel hornungOf(const octomap::OcTree& tree) {
 using Traversal = MapConfig::Traversal;
 
 MapConfig mapConfig(int classes, bool parallel = true,
-                    Traversal traversal = Traversal::kProjective) {
+                    Traversal traversal = Traversal::kAuto) {
   MapConfig c;
   c.parallel_fusion = parallel;
   c.traversal = traversal;
@@ -314,7 +316,8 @@ void report() {
   for (const char* n : {"octomap_exact", "octomap_discretized", "ours_hornung_serial",
                         "ours_hornung_rays", "ours_hornung_bundles", "ours_hornung_1thread",
                         "ours_hornung", "ours_gaussian_k5", "ours_hornung_fast",
-                        "ours_hornung_fast_1thread", "ours_hornung_fast4"})
+                        "ours_hornung_fast_1thread", "ours_hornung_fast4",
+                        "ours_hornung_fast4_boxes"})
     std::printf("%-20s %8.2f ms/scan %8.2f Mpoints/s\n", n, 1e3 * get(n) / scans,
                 double(s.points) / get(n) / 1e6);
   std::printf("phases, ms/scan: endpoints rays traverse free_update hit_update\n");
@@ -404,6 +407,8 @@ void report() {
                 get("octomap_discretized") / get(variant.c_str()));
     std::printf("parity fusion_%s_vs_octomap %.5f\n", name.c_str(), double(pf.agree) / pf.voxels);
   }
+  std::printf("ratio fusion_fast4_walks_vs_boxes %.2f\n",
+              get("ours_hornung_fast4_boxes") / get("ours_hornung_fast4"));
 }
 
 }  // namespace
@@ -436,12 +441,13 @@ int main(int argc, char** argv) {
   } variants[] = {{"ours_hornung_serial", false, false, Traversal::kRays, 0, -1},
                   {"ours_hornung_rays", false, true, Traversal::kRays, 0, -1},
                   {"ours_hornung_bundles", false, true, Traversal::kBundles, 0, -1},
-                  {"ours_hornung_1thread", false, true, Traversal::kProjective, 1, -1},
-                  {"ours_hornung", false, true, Traversal::kProjective, 0, -1},
-                  {"ours_gaussian_k5", true, true, Traversal::kProjective, 0, -1},
-                  {"ours_hornung_fast", false, true, Traversal::kProjective, 0, 0},
-                  {"ours_hornung_fast_1thread", false, true, Traversal::kProjective, 1, 0},
-                  {"ours_hornung_fast4", false, true, Traversal::kProjective, 0, 1}};
+                  {"ours_hornung_1thread", false, true, Traversal::kAuto, 1, -1},
+                  {"ours_hornung", false, true, Traversal::kAuto, 0, -1},
+                  {"ours_gaussian_k5", true, true, Traversal::kAuto, 0, -1},
+                  {"ours_hornung_fast", false, true, Traversal::kAuto, 0, 0},
+                  {"ours_hornung_fast_1thread", false, true, Traversal::kAuto, 1, 0},
+                  {"ours_hornung_fast4", false, true, Traversal::kAuto, 0, 1},
+                  {"ours_hornung_fast4_boxes", false, true, Traversal::kProjective, 0, 1}};
   for (const auto& v : variants)
     benchmark::RegisterBenchmark(v.name, nbv::BM_Ours, v.name, v.gaussian, v.parallel, v.traversal,
                                  v.threads, v.sparse)

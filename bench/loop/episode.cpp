@@ -32,7 +32,8 @@ MapConfig mapConfigOf(const RunConfig& c, const ClassSet& classes) {
   m.parallel_fusion = c.fusion_traversal != "serial";
   m.traversal = c.fusion_traversal == "bundles" ? Traversal::kBundles
                 : c.fusion_traversal == "rays"  ? Traversal::kRays
-                                                : Traversal::kProjective;
+                : c.fusion_traversal == "projective" ? Traversal::kProjective
+                                                     : Traversal::kAuto;
   return m;
 }
 using Clock = std::chrono::steady_clock;

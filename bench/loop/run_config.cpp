@@ -191,11 +191,12 @@ RunConfig loadRunConfig(const std::string& path, const std::vector<Override>& ov
     c.fusion_pixel_stride = r.positive<int>(f, "pixel_stride", "fusion.pixel_stride", 1);
     c.fusion_free_stride = r.positive<int>(f, "free_stride", "fusion.free_stride", 1);
     c.fusion_traversal = r.get<std::string>(f, "traversal", "fusion.traversal", c.fusion_traversal);
-    if (c.fusion_traversal != "projective" && c.fusion_traversal != "bundles" &&
-        c.fusion_traversal != "rays" && c.fusion_traversal != "serial")
+    if (c.fusion_traversal != "auto" && c.fusion_traversal != "projective" &&
+        c.fusion_traversal != "bundles" && c.fusion_traversal != "rays" &&
+        c.fusion_traversal != "serial")
       throw ConfigError(r.where(f["traversal"], "fusion.traversal") +
-                        ": key 'fusion.traversal': expected 'projective', 'bundles', 'rays' or "
-                        "'serial', got '" +
+                        ": key 'fusion.traversal': expected 'auto', 'projective', 'bundles', "
+                        "'rays' or 'serial', got '" +
                         c.fusion_traversal + "'");
   }
   if (const auto v = root["view_gain"]) {

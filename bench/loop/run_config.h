@@ -45,8 +45,9 @@ struct RunConfig {
   // Approximation when > 1: of those pixels only every n-th in x and y carves free space
   // (ScanInput::free_rays); 1 = every ray, the map OctoMap's insertPointCloud gives.
   int fusion_free_stride = 1;
-  // Free-space pass: projective, bundles, rays or serial; all give the identical map (speed only).
-  std::string fusion_traversal = "projective";
+  // Free-space pass: auto (projective, or rays for sparse scans), projective, bundles, rays or
+  // serial; all give the identical map (speed only).
+  std::string fusion_traversal = "auto";
   // 'grid' (all yaws in one pass, visibility by dynamic programming, values cached per map
   // revision), 'panorama' (all yaws from one set of rays) or 'pixel_rays' (rays per yaw).
   std::string view_gain_evaluator = "grid";

@@ -345,7 +345,10 @@ void SemanticMap::insertScan(const ScanInput& scan, const InverseModel& model) {
       st.profile.rays_fragile += after.fragile - before.fragile;
       st.profile.exact_ties += after.exact - before.exact;
     };
-    if (config_.traversal == Traversal::kProjective) {
+    Traversal traversal = config_.traversal;
+    if (traversal == Traversal::kAuto)
+      traversal = m < config_.walk_below ? Traversal::kRays : Traversal::kProjective;
+    if (traversal == Traversal::kProjective) {
       const ProjectiveStats before = st.projective.stats;
       marked = markRaysProjective(coder_, origin, free_ends, st.hit_keys, scan.projection,
                                   max_range, st.grid, st.projective);
@@ -357,7 +360,7 @@ void SemanticMap::insertScan(const ScanInput& scan, const InverseModel& model) {
       if (marked) return;
       ++st.profile.fallbacks;
     }
-    if (config_.traversal != Traversal::kRays) {
+    if (traversal != Traversal::kRays) {
       const BundleStats before = st.bundles.stats;
       marked = markRayBundles(coder_, origin, free_ends, max_range, st.grid, st.bundles);
       const BundleStats& after = st.bundles.stats;
@@ -367,6 +370,7 @@ void SemanticMap::insertScan(const ScanInput& scan, const InverseModel& model) {
     } else {
       marked = markRays(coder_, origin, free_ends, max_range, st.grid);
       st.profile.traverse += seconds(t0, Clock::now());
+      st.profile.rays_traced += m;
     }
   };
   if (fast)

@@ -32,12 +32,18 @@ struct MapConfig {
   // parallel, and merges block by block; false is the serial reference path (one OctoMap walk per
   // ray, straight into the map). Both give the identical map.
   bool parallel_fusion = true;
-  // With parallel_fusion, how the voxels the rays cross are found (all exact):
-  //   kProjective  voxel boxes decided in the scan's image (projective_traversal.h; default),
+  // With parallel_fusion, how the voxels the rays cross are found (all exact, so the same map):
+  //   kAuto        kProjective, or kRays for a scan whose free space is carved by fewer than
+  //                walk_below rays (default; speed only),
+  //   kProjective  voxel boxes decided in the scan's image (projective_traversal.h),
   //   kBundles     rays traced in bundles of nearly equal direction (bundle_traversal.h),
-  //   kRays        one walk per ray (for comparison).
-  enum class Traversal { kRays, kBundles, kProjective };
-  Traversal traversal = Traversal::kProjective;
+  //   kRays        one walk per ray.
+  enum class Traversal { kRays, kBundles, kProjective, kAuto };
+  Traversal traversal = Traversal::kAuto;
+  // The box pass costs about the same for any number of rays through an image, the walks grow
+  // with the rays: on the shipyard benchmark (0.4 m, 20 m range, M3) walks are faster below about
+  // 17k rays per scan (fusion.free_stride 4 gives 8.7k, stride 2 34.7k; fusion_benchmark).
+  std::size_t walk_below = 16384;
 };
 
 // Wall-clock seconds insertScan spent in its phases since the map was made, and traversal counts

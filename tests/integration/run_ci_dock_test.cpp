@@ -79,7 +79,7 @@ TEST(CiDockRun, SixtyStepsAtM3AreSafeGrowTheMapAndRepeatExactly) {
 // whichever one fuses it.
 TEST(CiDockRun, EveryFreeSpacePassGivesTheSameRun) {
   std::vector<fs::path> outs;
-  for (const char* traversal : {"projective", "bundles", "serial"}) {
+  for (const char* traversal : {"auto", "projective", "bundles", "serial"}) {
     outs.push_back(scratch(std::string("ci_dock_traversal_") + traversal));
     const Result r = runCli("-q run " + kConfig + " --steps 12 --seed 3 --set rig=M3 --set " +
                             "fusion.traversal=" + traversal + " --out " + outs.back().string());

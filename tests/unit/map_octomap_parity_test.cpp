@@ -126,7 +126,7 @@ TEST(MapOctomapParity, RepeatedScansFromSeveralOriginsMatch) {
 TEST(MapOctomapParity, FreeRaysCarveOnlyTheirOwnFreeSpace) {
   using Traversal = MapConfig::Traversal;
   for (const Traversal traversal :
-       {Traversal::kProjective, Traversal::kBundles, Traversal::kRays}) {
+       {Traversal::kProjective, Traversal::kBundles, Traversal::kRays, Traversal::kAuto}) {
     for (const bool parallel : {true, false}) {
       MapConfig config;
       config.traversal = traversal;
@@ -166,6 +166,27 @@ TEST(MapOctomapParity, FreeRaysCarveOnlyTheirOwnFreeSpace) {
       }
       pair.expectSame();
     }
+  }
+}
+
+// The default traversal (kAuto) walks the rays of a scan with fewer than walk_below of them and
+// decides the others' voxels in the image; both are exact, so each matches OctoMap.
+TEST(MapOctomapParity, AutoTraversalWalksSparseScansAndBoxesDenseOnes) {
+  for (const std::size_t walk_below : {std::size_t(0), std::size_t(1) << 20}) {
+    MapConfig config;
+    ASSERT_EQ(config.traversal, MapConfig::Traversal::kAuto);
+    config.walk_below = walk_below;
+    Pair pair(config);
+    Rng rng(29);
+    const Eigen::Vector3f origin(0.13f, 0.37f, 1.05f);
+    pair.insert(origin, boxScan(origin, 4000, rng), 5.0);
+    pair.expectSame();
+    const FusionProfile& f = pair.map.fusionProfile();
+    EXPECT_EQ(f.rays_traced, 4000u);
+    if (walk_below == 0)
+      EXPECT_GT(f.boxes, 0u);  // every scan has at least 0 rays: the box pass
+    else
+      EXPECT_EQ(f.boxes, 0u);  // 4000 < walk_below: walked
   }
 }
 
