@@ -32,32 +32,42 @@ void endKeys(const Eigen::Vector3f* ends, std::size_t m, double inverse, double 
   };
   std::size_t vectorised = 0;
 #if defined(__SSE2__)
-  // Four at a time in float, exact where it is safe: with |y| < kFloatSpan the float product y
-  // lies within 0.005 of the double one, so when y is at least kBand from an integer both have
-  // the same floor, and the point lies farther than `margin` from a face on that axis. Coordinates
-  // nearer an integer, larger, or not finite take the definition.
+  // Four at a time in float, exact where it is safe: the float product y = float(inverse) * x
+  // differs from the double one by at most |y| 2^-23 (two roundings), so by 0.005 for |y| <
+  // kFloatSpan and by 2.5e-4 for |y| < kNearSpan (82 m at 0.04 m voxels). When y is at least
+  // kBand (kNearBand for |y| < kNearSpan, where `margin` leaves room) from an integer, both have
+  // the same floor and the point lies farther than `margin` from a face on that axis.
+  // Coordinates nearer an integer, larger, or not finite take the definition.
   constexpr float kBand = 0.01f, kFloatSpan = 40000.0f;
+  constexpr float kNearBand = 0.001f, kNearSpan = 2048.0f;
   if (margin < double(kBand)) {
+    const bool near_band = margin <= 0.0005;  // kNearBand - 2.5e-4 - margin >= 2.5e-4
     vectorised = m & ~std::size_t(3);
     float coordinate[3][kRayChunk];
     for (std::size_t j = 0; j < vectorised; ++j)
       for (int k = 0; k < 3; ++k) coordinate[k][j] = ends[j][k];
     const __m128 inv = _mm_set1_ps(float(inverse)), one = _mm_set1_ps(1.0f);
     const __m128 band_lo = _mm_set1_ps(kBand), band_hi = _mm_set1_ps(1.0f - kBand);
+    const __m128 near_lo = _mm_set1_ps(kNearBand), near_hi = _mm_set1_ps(1.0f - kNearBand);
     const __m128 span = _mm_set1_ps(kFloatSpan);
+    const __m128 near_span = _mm_set1_ps(near_band ? kNearSpan : 0.0f);
     const __m128 abs_mask = _mm_castsi128_ps(_mm_set1_epi32(0x7fffffff));
     const __m128i offset = _mm_set1_epi32(KeyCoder::kMaxValue);
     const __m128i below = _mm_set1_epi32(-1), top = _mm_set1_epi32(2 * KeyCoder::kMaxValue);
     for (int k = 0; k < 3; ++k)
       for (std::size_t j = 0; j < vectorised; j += 4) {
         const __m128 y = _mm_mul_ps(inv, _mm_loadu_ps(&coordinate[k][j]));
-        const __m128 small = _mm_cmplt_ps(_mm_and_ps(y, abs_mask), span);  // false for NaN
+        const __m128 magnitude = _mm_and_ps(y, abs_mask);
+        const __m128 small = _mm_cmplt_ps(magnitude, span);  // false for NaN
+        const __m128 near = _mm_cmplt_ps(magnitude, near_span);
+        const __m128 lo = _mm_or_ps(_mm_and_ps(near, near_lo), _mm_andnot_ps(near, band_lo));
+        const __m128 hi = _mm_or_ps(_mm_and_ps(near, near_hi), _mm_andnot_ps(near, band_hi));
         const __m128i t = _mm_cvttps_epi32(y);
         const __m128 truncated = _mm_cvtepi32_ps(t);
         const __m128 above = _mm_cmpgt_ps(truncated, y);  // truncated up: floor is one less
         const __m128 fraction = _mm_sub_ps(y, _mm_sub_ps(truncated, _mm_and_ps(above, one)));
         const __m128 safe = _mm_and_ps(
-            small, _mm_and_ps(_mm_cmpge_ps(fraction, band_lo), _mm_cmple_ps(fraction, band_hi)));
+            small, _mm_and_ps(_mm_cmpge_ps(fraction, lo), _mm_cmple_ps(fraction, hi)));
         const __m128i v = _mm_add_epi32(_mm_add_epi32(t, _mm_castps_si128(above)), offset);
         _mm_storeu_si128(reinterpret_cast<__m128i*>(&key[k][j]), v);
         const int on_keys = _mm_movemask_ps(

@@ -78,6 +78,39 @@ TEST(EndKeys, EqualKeyCoderOnFacesCornersAndTheKeySpaceEdges) {
   expectLikeKeyCoder(points, 0.4, 0.0);
 }
 
+// Points just outside and inside the float path's bands (0.001 of a voxel from a face below 2048
+// voxels from 0, 0.01 beyond), near the magnitude where the band changes and at resolutions whose
+// inverse float rounds far from the double.
+TEST(EndKeys, EqualKeyCoderAtTheEdgesOfTheFloatBands) {
+  for (double res : {0.4, 0.1, 0.3, 0.07, 0.013}) {
+    std::vector<Eigen::Vector3f> points;
+    for (int k : {1, 7, 511, 1000, 2040, 2046, 2047, 2048, 2049, 2100, 39990}) {
+      for (double f : {0.0009, 0.00099, 0.001, 0.00101, 0.0011, 0.0015, 0.0099, 0.0101, 0.5,
+                       0.9899, 0.9901, 0.9985, 0.99899, 0.999, 0.99901, 0.9991})
+        for (int sign : {1, -1}) {
+          const float x = float(sign * (k + f) * res);
+          points.emplace_back(x, std::nextafter(x, 1e9f), std::nextafter(x, -1e9f));
+        }
+    }
+    // Far from 0 the float product strays up to 0.005 of a voxel, below 2048 voxels up to 2.5e-4:
+    // many points near faces there (a narrow band too far out, or a band too narrow below 2048,
+    // misplaces some of them).
+    std::mt19937 rng(11);
+    std::uniform_int_distribution<int> far(2048, 39999);
+    std::uniform_real_distribution<double> near_face(-0.004, 0.004);
+    std::uniform_int_distribution<int> mid(1000, 2047);
+    std::uniform_real_distribution<double> nearer_face(-0.0012, 0.0012);
+    for (int i = 0; i < 4000; ++i) {
+      const float x = float((far(rng) + near_face(rng)) * res);
+      const float y = float((mid(rng) + nearer_face(rng)) * res);
+      points.emplace_back(x, -y, 0.5f * float(res));
+    }
+    expectLikeKeyCoder(points, res, 2.5e-4);
+    expectLikeKeyCoder(points, res, 0.0);
+    expectLikeKeyCoder(points, res, 0.0006);  // no room for the narrow band: the wide one
+  }
+}
+
 TEST(InRangeChunk, EqualsInRangeAtTheMaxRange) {
   const Eigen::Vector3f origin(1.3f, -2.1f, 4.05f);
   std::mt19937 rng(11);
