@@ -9,11 +9,12 @@ namespace nbv {
 
 void applyRigNoise(const SensorModel& sensor, const Rig& rig, std::uint64_t seed, int iteration,
                    std::vector<Frame>& frames) {
-  for (std::size_t c = 0; c < frames.size(); ++c) {
+  // Cameras in parallel: each has its own stream, so the result does not depend on the order.
+  tbb::parallel_for(std::size_t(0), frames.size(), [&](std::size_t c) {
     Frame& f = frames[c];
     Rng rng(deriveSeed(seed, "noise/" + std::to_string(iteration) + "/" + std::to_string(c)));
     sensor.applyNoise(rig.cameras[c], ImageView<float>{f.depth.data(), f.width, f.height, 1}, rng);
-  }
+  });
 }
 
 ScanProjection cameraProjection(const CameraIntrinsics& k, const Transform& world_T_camera,

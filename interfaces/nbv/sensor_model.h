@@ -14,7 +14,8 @@
 
 namespace nbv {
 
-inline constexpr std::uint32_t kSensorModelApi = 1;
+// 2: applyNoise must be thread-safe (the host noises a rig's cameras concurrently).
+inline constexpr std::uint32_t kSensorModelApi = 2;
 
 // Per-scan constants of the inverse model, in log-odds.
 struct InverseModel {
@@ -29,7 +30,8 @@ class NBV_SDK_API SensorModel {
   virtual ~SensorModel() = default;
   virtual void configure(const Params& params, const Services& services) = 0;
   // Applies measurement noise in place. `depth` is z-depth in metres, 0 = no return; the model
-  // may drop returns (set 0). `rng` is a stream the host derived for this camera and step.
+  // may drop returns (set 0). `rng` is a stream the host derived for this camera and step. Must be
+  // thread-safe: the host noises a rig's cameras concurrently (after configure).
   virtual void applyNoise(const Camera& camera, ImageView<float> depth, Rng& rng) const = 0;
   virtual InverseModel inverseModel() const = 0;
   // Log-odds added to the endpoint cell of each ray, given the measured ray length (metres).

@@ -68,7 +68,14 @@ TEST(PinholeRgbd, AxialNoiseHasSigmaLambdaZSquared) {
   const double sigma = 0.005 * 10.0 * 10.0;  // 0.5 m at 10 m
   EXPECT_NEAR(sum / n, 10.0, 5.0 * sigma / std::sqrt(double(n)));
   EXPECT_NEAR(std::sqrt(sq / n), sigma, 0.03 * sigma);
-  // Neighbouring returns (the two halves of one Box-Muller pair, and pairs next to each other)
+  // Normal tails: P(|x| > 2 sigma) = 4.55 % and P(|x| > 3 sigma) = 0.27 % (within 5 standard
+  // errors of the count).
+  for (const auto& [k, p] : {std::pair{2.0, 0.0455}, std::pair{3.0, 0.0027}}) {
+    int beyond = 0;
+    for (float d : depth) beyond += std::fabs(d - 10.0) > k * sigma;
+    EXPECT_NEAR(double(beyond) / n, p, 5.0 * std::sqrt(p * (1.0 - p) / n)) << k;
+  }
+  // Neighbouring returns (the two halves of one polar-method pair, and pairs next to each other)
   // are uncorrelated.
   for (int lag : {1, 2}) {
     double cross = 0.0;

@@ -116,8 +116,9 @@ class PinholeRgbd : public SensorModel {
     const float min_range = float(camera.intrinsics.min_range);
     const float max_range = float(camera.intrinsics.max_range);
     // Row-major, one normal draw per valid return: the stream, hence the result, depends only
-    // on the image and the seed. Box-Muller pairs (cosine and sine of one draw, independent
-    // standard normals) serve two returns each: half the logarithms and square roots.
+    // on the image and the seed. Marsaglia's polar method: a point uniform in the unit disc gives
+    // two independent standard normals, u * f and v * f, for one logarithm and one square root
+    // (no sine or cosine); each serves a return.
     double spare = 0.0;
     bool have_spare = false;
     auto normal = [&] {
@@ -125,13 +126,16 @@ class PinholeRgbd : public SensorModel {
         have_spare = false;
         return spare;
       }
-      double u1 = rng.uniform();
-      while (u1 <= 0.0) u1 = rng.uniform();
-      const double radius = std::sqrt(-2.0 * std::log(u1)),
-                   angle = 6.283185307179586 * rng.uniform();
-      spare = radius * std::sin(angle);
+      double u, v, s;
+      do {
+        u = 2.0 * rng.uniform() - 1.0;
+        v = 2.0 * rng.uniform() - 1.0;
+        s = u * u + v * v;
+      } while (s >= 1.0 || s == 0.0);
+      const double f = std::sqrt(-2.0 * std::log(s) / s);
+      spare = v * f;
       have_spare = true;
-      return radius * std::cos(angle);
+      return u * f;
     };
     for (int y = 0; y < depth.height; ++y) {
       for (int x = 0; x < depth.width; ++x) {
