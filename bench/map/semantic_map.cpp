@@ -247,53 +247,61 @@ void SemanticMap::insertScan(const ScanInput& scan, const InverseModel& model) {
   // the chunks are fixed, so the sums do not depend on the thread count): OctoMap's range test of
   // every return, then the runs of consecutive rays ending in one voxel (endpoint_runs.h); then
   // each run finds its voxel's slot, in ray order, alongside pass 2 on the fast path.
-  const Clock::time_point t_runs = Clock::now();
   const std::size_t chunks = (n + kEndpointChunk - 1) / kEndpointChunk;
   if (st.runs.size() < chunks) st.runs.resize(chunks);
   st.in_range.resize(n);
-  parallel_or_serial(chunks, 1, [&](std::size_t c_first, std::size_t c_last) {
-    for (std::size_t c = c_first; c < c_last; ++c) {
-      const std::size_t first = c * kEndpointChunk, last = std::min(n, first + kEndpointChunk);
-      for (std::size_t i = first; i < last; i += kRayChunk)
-        inRangeChunk(scan.endpoints.data() + i, std::min(kRayChunk, last - i), origin, max_range,
-                     st.in_range.data() + i);
-      findEndpointRuns(scan.endpoints, first, last, st.in_range.data() + first,
-                       scan.hit_log_odds, scan.class_probs, semantic ? num_classes : 0,
-                       1.0 / coder_.resolution(), st.runs[c]);
+  auto runs_pass = [&] {
+    const Clock::time_point t0 = Clock::now();
+    parallel_or_serial(chunks, 1, [&](std::size_t c_first, std::size_t c_last) {
+      for (std::size_t c = c_first; c < c_last; ++c) {
+        const std::size_t first = c * kEndpointChunk, last = std::min(n, first + kEndpointChunk);
+        for (std::size_t i = first; i < last; i += kRayChunk)
+          inRangeChunk(scan.endpoints.data() + i, std::min(kRayChunk, last - i), origin,
+                       max_range, st.in_range.data() + i);
+        findEndpointRuns(scan.endpoints, first, last, st.in_range.data() + first,
+                         scan.hit_log_odds, scan.class_probs, semantic ? num_classes : 0,
+                         1.0 / coder_.resolution(), st.runs[c]);
+      }
+    });
+    // The voxels that get the occupied update: pass 2 need not decide them (on every ray, also
+    // the ones that do not carve free space).
+    st.hit_keys.clear();
+    for (std::size_t c = 0; c < chunks; ++c) {
+      st.profile.endpoint_runs += st.runs[c].runs.size();
+      if (fast)
+        for (const EndpointRun& run : st.runs[c].runs) st.hit_keys.push_back(run.key);
     }
-  });
-  // The voxels that get the occupied update: pass 2 need not decide them (on every ray, also the
-  // ones that do not carve free space).
-  st.hit_keys.clear();
-  for (std::size_t c = 0; c < chunks; ++c) {
-    st.profile.endpoint_runs += st.runs[c].runs.size();
-    if (fast)
-      for (const EndpointRun& run : st.runs[c].runs) st.hit_keys.push_back(run.key);
-  }
+    st.profile.endpoints += seconds(t0, Clock::now());
+  };
 
   // Where the free part of the rays that carve free space ends: the end point, or OctoMap's cut
   // point when it is farther than max_range (direction = (p - origin).normalized();
   // end = origin + direction * float(maxrange)). All rays, or the listed ones (ScanInput::
   // free_rays).
+  // `own_range`: take the range test here (inRange, the same answer as inRangeChunk) rather than
+  // from the runs pass, so the two can run side by side.
   const std::size_t m = scan.free_rays.empty() ? n : scan.free_rays.size();
   st.ends.resize(m);
-  parallel_or_serial(m, 8192, [&](std::size_t first, std::size_t last) {
-    for (std::size_t j = first; j < last; ++j) {
-      const std::size_t i = scan.free_rays.empty() ? j : scan.free_rays[j];
-      const Eigen::Vector3f& p = scan.endpoints[i];
-      if (st.in_range[i]) {
-        st.ends[j] = p;
-        continue;
+  auto ends_pass = [&](bool own_range) {
+    const Clock::time_point t0 = Clock::now();
+    parallel_or_serial(m, 8192, [&](std::size_t first, std::size_t last) {
+      for (std::size_t j = first; j < last; ++j) {
+        const std::size_t i = scan.free_rays.empty() ? j : scan.free_rays[j];
+        const Eigen::Vector3f& p = scan.endpoints[i];
+        if (own_range ? inRange(p, origin, max_range) : st.in_range[i] != 0) {
+          st.ends[j] = p;
+          continue;
+        }
+        Eigen::Vector3f d = p - origin;
+        const double len = std::sqrt(double(d[0] * d[0] + d[1] * d[1] + d[2] * d[2]));
+        if (len > 0) d /= float(len);
+        const float r = float(max_range);
+        st.ends[j] =
+            Eigen::Vector3f(origin[0] + d[0] * r, origin[1] + d[1] * r, origin[2] + d[2] * r);
       }
-      Eigen::Vector3f d = p - origin;
-      const double len = std::sqrt(double(d[0] * d[0] + d[1] * d[1] + d[2] * d[2]));
-      if (len > 0) d /= float(len);
-      const float r = float(max_range);
-      st.ends[j] =
-          Eigen::Vector3f(origin[0] + d[0] * r, origin[1] + d[1] * r, origin[2] + d[2] * r);
-    }
-  });
-  st.profile.endpoints += seconds(t_runs, Clock::now());
+    });
+    return seconds(t0, Clock::now());  // the caller adds it (it may run beside the runs pass)
+  };
   const std::span<const Eigen::Vector3f> free_ends = st.ends;
 
   auto endpoint_pass = [&] {
@@ -335,9 +343,12 @@ void SemanticMap::insertScan(const ScanInput& scan, const InverseModel& model) {
   // cut there), so the mark grid covers them all. Marking touches only the grid, so on the fast
   // path it runs alongside pass 1's look-ups, which touch only the map.
   bool marked = false;
+  using Traversal = MapConfig::Traversal;
+  Traversal traversal = config_.traversal;
+  if (traversal == Traversal::kAuto)
+    traversal = m < config_.walk_below ? Traversal::kRays : Traversal::kProjective;
   auto mark_pass = [&] {
     const Clock::time_point t0 = Clock::now();
-    using Traversal = MapConfig::Traversal;
     auto add = [&](const TraversalStats& before, const TraversalStats& after) {
       st.profile.rays += after.prepare_seconds - before.prepare_seconds;
       st.profile.traverse += after.walk_seconds - before.walk_seconds;
@@ -345,9 +356,6 @@ void SemanticMap::insertScan(const ScanInput& scan, const InverseModel& model) {
       st.profile.rays_fragile += after.fragile - before.fragile;
       st.profile.exact_ties += after.exact - before.exact;
     };
-    Traversal traversal = config_.traversal;
-    if (traversal == Traversal::kAuto)
-      traversal = m < config_.walk_below ? Traversal::kRays : Traversal::kProjective;
     if (traversal == Traversal::kProjective) {
       const ProjectiveStats before = st.projective.stats;
       marked = markRaysProjective(coder_, origin, free_ends, st.hit_keys, scan.projection,
@@ -373,10 +381,28 @@ void SemanticMap::insertScan(const ScanInput& scan, const InverseModel& model) {
       st.profile.rays_traced += m;
     }
   };
-  if (fast)
-    tbb::parallel_invoke(endpoint_pass, mark_pass);
-  else
+  if (!fast) {
+    runs_pass();
+    st.profile.endpoints += ends_pass(false);
     endpoint_pass();
+  } else if (traversal == Traversal::kRays) {
+    // The walks need only the free rays' ends, not the runs: both halves side by side.
+    double ends_seconds = 0.0;
+    tbb::parallel_invoke(
+        [&] {
+          runs_pass();
+          endpoint_pass();
+        },
+        [&] {
+          ends_seconds = ends_pass(true);
+          mark_pass();
+        });
+    st.profile.endpoints += ends_seconds;
+  } else {
+    runs_pass();  // the box pass needs the runs' voxels (hit_keys)
+    st.profile.endpoints += ends_pass(false);
+    tbb::parallel_invoke(endpoint_pass, mark_pass);
+  }
 
   // Free updates: every marked voxel not stamped in this scan (neither an endpoint nor freed yet).
   const Clock::time_point t_marked = Clock::now();
