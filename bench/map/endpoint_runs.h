@@ -1,12 +1,15 @@
-// The endpoint pass's first half: the in-range returns of a scan grouped into runs of consecutive
-// rays that end in one voxel, with each run's summed hit log-odds, ray count and (with classes)
-// summed class probabilities. A camera's scan arrives in pixel order and neighbouring pixels mostly
-// end in one voxel, so a scan has several times fewer runs than rays, and the map's per-voxel work
-// (block look-up, stamp, slot) is done once per run.
+// The endpoint pass's first half: the in-range returns of a scan per fixed chunk of rays, summed
+// per end voxel (hit log-odds, ray count and, with classes, class probabilities). A camera's scan
+// arrives in pixel order and neighbouring pixels mostly end in one voxel, so the rays are taken as
+// runs of consecutive rays ending in one voxel (one sum in registers per run), and each run is
+// folded into its voxel's entry of the chunk (a small hash table): the map's per-voxel work (block
+// look-up, stamp, slot) is then done once per voxel and chunk, not once per ray or run. With noisy
+// depth the runs are short (2.2 rays on the shipyard at M3) and the folding matters most.
 //
-// Runs never cross a chunk of kEndpointChunk rays: chunks are independent (found in parallel) and,
-// since the chunks are fixed by ray index, the sums are the same whatever the thread count. The
-// sums run in ray order inside a run; a voxel's total is its runs' sums added in ray order.
+// Chunks of kEndpointChunk rays are independent (found in parallel) and fixed by ray index, so
+// the sums are the same whatever the thread count. Inside a chunk a run's rays are summed in ray
+// order, and a voxel's runs in ray order onto its entry; a voxel's total is its chunks' entries
+// added in chunk order.
 #pragma once
 
 #include <Eigen/Core>
@@ -22,20 +25,21 @@ namespace nbv {
 
 constexpr std::size_t kEndpointChunk = 8192;
 
-struct EndpointRun {
+struct EndpointVoxel {
   VoxelKey key;             // KeyCoder::key of the rays' end points
-  std::uint32_t count = 0;  // rays in the run
-  double hits = 0.0;        // their hit log-odds, summed in ray order
+  std::uint32_t count = 0;  // rays of the chunk ending in the voxel
+  double hits = 0.0;        // their hit log-odds, summed run by run (see above)
 };
 
 struct EndpointRuns {
-  std::vector<EndpointRun> runs;
-  std::vector<double> probs;  // runs.size() x num_classes: each run's summed class probabilities
+  std::vector<EndpointVoxel> voxels;  // in order of first appearance in the chunk
+  std::vector<double> probs;  // voxels.size() x num_classes: each voxel's summed class probabilities
+  std::size_t runs = 0;       // runs of consecutive rays ending in one voxel
 };
 
-// The runs of rays [first, last): a ray joins when its end point has a key (KeyCoder::key true)
-// and in_range[i - first] != 0 (OctoMap's range test, inRange). hit_log_odds has one value per ray
-// of the scan; class_probs is empty or num_classes values per ray.
+// The end voxels of rays [first, last): a ray counts when its end point has a key (KeyCoder::key
+// true) and in_range[i - first] != 0 (OctoMap's range test, inRange). hit_log_odds has one value
+// per ray of the scan; class_probs is empty or num_classes values per ray.
 void findEndpointRuns(std::span<const Eigen::Vector3f> endpoints, std::size_t first,
                       std::size_t last, const std::uint8_t* in_range,
                       std::span<const float> hit_log_odds, std::span<const float> class_probs,

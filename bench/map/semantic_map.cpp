@@ -27,8 +27,9 @@
 // - Endpoint voxels fuse the mean class distribution of their rays once per scan: pixels landing in
 //   one voxel in one scan are not independent observations (they share the view and the
 //   segmenter's receptive field), and one update per voxel per scan mirrors the occupancy update.
-//   Sums run in ray order on every path (runs of consecutive rays in one voxel summed first, in
-//   fixed chunks of rays: endpoint_runs.h), so even non-constant hit log-odds round the same.
+//   Sums run in one fixed order on every path (per fixed chunk of rays, runs of consecutive rays
+//   in one voxel summed first, then folded per voxel: endpoint_runs.h), so even non-constant hit
+//   log-odds round the same whatever the path and thread count.
 // - Semantic clamping is relative to the largest class entry: after each update every entry is
 //   raised to at least (max - semantic_clamp), then all are re-expressed against the pivot (pivot
 //   entry 0). Clamping each entry to +/- c against the pivot instead would tie classes that both
@@ -245,8 +246,9 @@ void SemanticMap::insertScan(const ScanInput& scan, const InverseModel& model) {
   // order (so sums round the same on every path). Stamping endpoints first lets pass 2 tell free
   // from occupied voxels without a key set. Per fixed chunk of rays (in parallel on the fast path;
   // the chunks are fixed, so the sums do not depend on the thread count): OctoMap's range test of
-  // every return, then the runs of consecutive rays ending in one voxel (endpoint_runs.h); then
-  // each run finds its voxel's slot, in ray order, alongside pass 2 on the fast path.
+  // every return, then the rays' sums per end voxel of the chunk, found run by run (runs of
+  // consecutive rays ending in one voxel; endpoint_runs.h); then each chunk's voxels find their
+  // slots, in chunk order, alongside pass 2 on the fast path.
   const std::size_t chunks = (n + kEndpointChunk - 1) / kEndpointChunk;
   if (st.runs.size() < chunks) st.runs.resize(chunks);
   st.in_range.resize(n);
@@ -267,9 +269,9 @@ void SemanticMap::insertScan(const ScanInput& scan, const InverseModel& model) {
     // the ones that do not carve free space).
     st.hit_keys.clear();
     for (std::size_t c = 0; c < chunks; ++c) {
-      st.profile.endpoint_runs += st.runs[c].runs.size();
+      st.profile.endpoint_runs += st.runs[c].runs;
       if (fast)
-        for (const EndpointRun& run : st.runs[c].runs) st.hit_keys.push_back(run.key);
+        for (const EndpointVoxel& v : st.runs[c].voxels) st.hit_keys.push_back(v.key);
     }
     st.profile.endpoints += seconds(t0, Clock::now());
   };
@@ -310,14 +312,14 @@ void SemanticMap::insertScan(const ScanInput& scan, const InverseModel& model) {
     VoxelBlock* block = nullptr;
     for (std::size_t c = 0; c < chunks; ++c) {
       const EndpointRuns& chunk = st.runs[c];
-      for (std::size_t q = 0; q < chunk.runs.size(); ++q) {
-        const EndpointRun& run = chunk.runs[q];
-        const std::uint64_t code = blockCode(run.key);
+      for (std::size_t q = 0; q < chunk.voxels.size(); ++q) {
+        const EndpointVoxel& v = chunk.voxels[q];
+        const std::uint64_t code = blockCode(v.key);
         if (code != code_seen) {
-          block = &st.blocks.findOrCreate(run.key);
+          block = &st.blocks.findOrCreate(v.key);
           code_seen = code;
         }
-        const int index = VoxelBlock::index(run.key);
+        const int index = VoxelBlock::index(v.key);
         if (block->stamp[index] != scan_id) {
           block->stamp[index] = scan_id;
           block->slot[index] = std::uint32_t(st.endpoints.size());
@@ -327,8 +329,8 @@ void SemanticMap::insertScan(const ScanInput& scan, const InverseModel& model) {
           if (semantic) st.prob_sum.resize(st.prob_sum.size() + num_classes, 0.0);
         }
         const std::uint32_t slot = block->slot[index];
-        st.hit_sum[slot] += run.hits;
-        st.hit_count[slot] += run.count;
+        st.hit_sum[slot] += v.hits;
+        st.hit_count[slot] += v.count;
         if (semantic)
           for (int k = 0; k < num_classes; ++k)
             st.prob_sum[std::size_t(slot) * num_classes + k] +=

@@ -1,11 +1,13 @@
 // findEndpointRuns (endpoint_runs.h) against its definition, written out ray by ray: KeyCoder::key
-// and inRange per ray, a new run wherever the key changes (a ray that drops out ends none), sums
-// in ray order. Random scans with long runs (pixels of one surface), rays out of range, on voxel
+// and inRange per ray, a new run wherever the key changes (a ray that drops out ends none), each
+// run's sum in ray order folded onto its voxel's entry of the chunk. Random scans with long runs (pixels of one surface), rays out of range, on voxel
 // faces, not finite and off the key space; with and without class probabilities.
 #include <gtest/gtest.h>
 
 #include <cmath>
 #include <limits>
+#include <map>
+#include <optional>
 #include <random>
 #include <vector>
 
@@ -51,30 +53,52 @@ Scan randomScan(std::uint32_t seed, std::size_t n) {
   return s;
 }
 
-// The definition, with a forced break at every multiple of `chunk` (runs never cross one).
+// The definition, chunk by chunk: runs of consecutive kept rays in one voxel (a ray that drops
+// out ends none; runs never cross a chunk), each summed in ray order, then added in ray order onto
+// its voxel's entry of the chunk; entries in order of first appearance.
 EndpointRuns definition(const Scan& s, bool semantic, std::size_t chunk) {
   const KeyCoder coder(kResolution);
   EndpointRuns out;
-  bool open = false;
+  std::map<std::uint64_t, std::size_t> entry;  // of the current chunk
+  struct Run {
+    VoxelKey key;
+    std::uint32_t count = 0;
+    double hits = 0.0;
+    double probs[kClasses] = {0.0, 0.0, 0.0};
+  };
+  std::optional<Run> open;
+  auto fold = [&] {
+    ++out.runs;
+    const auto [it, added] = entry.emplace(open->key.packed(), out.voxels.size());
+    if (added) {
+      out.voxels.push_back(EndpointVoxel{open->key, 0, 0.0});
+      if (semantic) out.probs.resize(out.probs.size() + kClasses, 0.0);
+    }
+    EndpointVoxel& v = out.voxels[it->second];
+    v.count += open->count;
+    v.hits += open->hits;
+    if (semantic)
+      for (int k = 0; k < kClasses; ++k) out.probs[it->second * kClasses + k] += open->probs[k];
+    open.reset();
+  };
   for (std::size_t i = 0; i < s.points.size(); ++i) {
-    if (i % chunk == 0) open = false;
+    if (i % chunk == 0) {
+      if (open) fold();
+      entry.clear();
+    }
     VoxelKey key;
     if (!coder.key(s.points[i].cast<double>(), key) ||
         !inRange(s.points[i], s.origin, s.max_range)) {
       continue;  // a dropped ray does not end the run: the next ray may continue it
     }
-    if (!open || !(out.runs.back().key == key)) {
-      out.runs.push_back(EndpointRun{key, 0, 0.0});
-      if (semantic) out.probs.resize(out.probs.size() + kClasses, 0.0);
-      open = true;
-    }
-    EndpointRun& r = out.runs.back();
-    r.hits += double(s.hits[i]);
-    ++r.count;
+    if (open && !(open->key == key)) fold();
+    if (!open) open = Run{key};
+    open->hits += double(s.hits[i]);
+    ++open->count;
     if (semantic)
-      for (int k = 0; k < kClasses; ++k)
-        out.probs[out.probs.size() - kClasses + k] += double(s.probs[i * kClasses + k]);
+      for (int k = 0; k < kClasses; ++k) open->probs[k] += double(s.probs[i * kClasses + k]);
   }
+  if (open) fold();
   return out;
 }
 
@@ -95,18 +119,20 @@ EndpointRuns chunked(const Scan& s, bool semantic) {
     findEndpointRuns(s.points, first, last, in.data() + first, s.hits,
                      semantic ? std::span<const float>(s.probs) : std::span<const float>(),
                      semantic ? kClasses : 0, 1.0 / kResolution, part);
-    all.runs.insert(all.runs.end(), part.runs.begin(), part.runs.end());
+    all.voxels.insert(all.voxels.end(), part.voxels.begin(), part.voxels.end());
     all.probs.insert(all.probs.end(), part.probs.begin(), part.probs.end());
+    all.runs += part.runs;
   }
   return all;
 }
 
 void expectSame(const EndpointRuns& want, const EndpointRuns& got) {
-  ASSERT_EQ(want.runs.size(), got.runs.size());
-  for (std::size_t q = 0; q < want.runs.size(); ++q) {
-    ASSERT_TRUE(want.runs[q].key == got.runs[q].key) << "run " << q;
-    ASSERT_EQ(want.runs[q].count, got.runs[q].count) << "run " << q;
-    ASSERT_EQ(want.runs[q].hits, got.runs[q].hits) << "run " << q;  // same order: bit for bit
+  ASSERT_EQ(want.runs, got.runs);
+  ASSERT_EQ(want.voxels.size(), got.voxels.size());
+  for (std::size_t q = 0; q < want.voxels.size(); ++q) {
+    ASSERT_TRUE(want.voxels[q].key == got.voxels[q].key) << "voxel " << q;
+    ASSERT_EQ(want.voxels[q].count, got.voxels[q].count) << "voxel " << q;
+    ASSERT_EQ(want.voxels[q].hits, got.voxels[q].hits) << "voxel " << q;  // same order: bit for bit
   }
   ASSERT_EQ(want.probs, got.probs);
 }
@@ -115,20 +141,22 @@ TEST(EndpointRuns, MatchTheDefinitionRayByRay) {
   for (std::uint32_t seed = 1; seed <= 4; ++seed) {
     const Scan s = randomScan(seed, 3 * kEndpointChunk + 777);
     const EndpointRuns want = definition(s, false, kEndpointChunk);
-    // The scan must exercise what the test is about: long runs, and rays that drop out.
-    ASSERT_GT(want.runs.size(), 100u);
-    ASSERT_LT(want.runs.size() * 4, s.points.size());
+    // The scan must exercise what the test is about: long runs, voxels that several runs of a
+    // chunk end in, and rays that drop out.
+    ASSERT_GT(want.voxels.size(), 100u);
+    ASSERT_LT(want.runs * 4, s.points.size());
+    ASSERT_LT(want.voxels.size() + 50, want.runs);
     std::size_t kept = 0;
-    for (const EndpointRun& r : want.runs) kept += r.count;
+    for (const EndpointVoxel& v : want.voxels) kept += v.count;
     ASSERT_LT(kept, s.points.size());
     expectSame(want, chunked(s, false));
   }
 }
 
-TEST(EndpointRuns, SumClassProbabilitiesPerRun) {
+TEST(EndpointRuns, SumClassProbabilitiesPerVoxel) {
   const Scan s = randomScan(11, 2 * kEndpointChunk + 5);
   const EndpointRuns want = definition(s, true, kEndpointChunk);
-  ASSERT_EQ(want.probs.size(), want.runs.size() * kClasses);
+  ASSERT_EQ(want.probs.size(), want.voxels.size() * kClasses);
   expectSame(want, chunked(s, true));
 }
 
@@ -136,14 +164,16 @@ TEST(EndpointRuns, EmptyAndAllOutOfRange) {
   Scan s = randomScan(5, 300);
   std::vector<std::uint8_t> in = rangeTests(s);
   EndpointRuns out;
-  out.runs.push_back(EndpointRun{});  // stale content must go
+  out.voxels.push_back(EndpointVoxel{});  // stale content must go
+  out.runs = 3;
   findEndpointRuns(s.points, 0, 0, in.data(), s.hits, {}, 0, 1.0 / kResolution, out);
-  EXPECT_TRUE(out.runs.empty());
+  EXPECT_TRUE(out.voxels.empty());
+  EXPECT_EQ(out.runs, 0u);
   s.max_range = 0.0;  // nothing is in range except a point at the origin itself
   in = rangeTests(s);
   findEndpointRuns(s.points, 0, s.points.size(), in.data(), s.hits, {}, 0, 1.0 / kResolution,
                    out);
-  EXPECT_TRUE(out.runs.empty());
+  EXPECT_TRUE(out.voxels.empty());
 }
 
 }  // namespace
