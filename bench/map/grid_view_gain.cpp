@@ -55,10 +55,13 @@ int brickColumn(int x, int y) {
   return (x & m) | ((y & m) << kBrickShift);
 }
 
-// Occupancy and gain values of 8^3 voxels, read from the map once per revision.
+// Occupancy and gain values of 8^3 voxels (one map block), read from the map when first needed
+// and again only after a scan changed the block.
 struct Brick {
   std::array<std::uint8_t, kBrickSide * kBrickSide> occupied;  // per column, bit z & 7
   std::array<float, kBrickVoxels> value;                       // NaN until valued
+  std::uint64_t filled = 0;   // map revision it was read at
+  std::uint64_t checked = 0;  // BrickCache::epoch it was last checked against the map in
 };
 
 // A local column's voxels as bits (bit z & 63 of word z >> 6, z the local index).
@@ -90,11 +93,15 @@ Word smearDown(Word g, Word p) {
   return g | (p & (g >> 32));
 }
 
-// Per thread: the bricks of the workspace (grown by one voxel) one evaluator has touched at one
-// map revision, in a dense table of brick indices.
+// Per thread: the bricks of the workspace (grown by one voxel) one evaluator has touched, in a
+// dense table of brick indices. They are kept across map revisions: after a revision change each
+// brick is checked once against its map block's change stamp (VoxelBlock::changed) and read
+// again only if a scan changed the block since it was read.
 struct BrickCache {
   std::uint64_t owner = 0;
+  std::uint64_t history = 0;  // SemanticMap::history of the map the bricks were read from
   std::uint64_t revision = ~std::uint64_t(0);
+  std::uint64_t epoch = 1;  // advances with every revision change seen
   int base[3] = {0, 0, 0};  // key of the table's first voxel (multiples of 8)
   int dims[3] = {0, 0, 0};  // table size in bricks
   std::vector<std::int32_t> table;
@@ -229,7 +236,11 @@ void GridViewGain::collect(const Vec3& position, std::span<const double> yaws,
 
   // The brick cache of this thread, for this evaluator and map revision.
   BrickCache& cache = brickCache();
-  if (cache.owner != id_ || cache.revision != map_.revision() || cache.pool_used > kMaxBricks) {
+  // Another evaluator, another map in this evaluator's map object (or one whose revision went
+  // back), or a full pool: start afresh.
+  const bool other_map = cache.history != map_.history() || map_.revision() < cache.revision ||
+                         cache.revision == ~std::uint64_t(0);
+  if (cache.owner != id_ || other_map || cache.pool_used > kMaxBricks) {
     cache.reset();
     if (cache.owner != id_) {
       cache.table.clear();
@@ -246,7 +257,12 @@ void GridViewGain::collect(const Vec3& position, std::span<const double> yaws,
       }
     }
     cache.owner = id_;
+    cache.history = map_.history();
     cache.revision = map_.revision();
+  }
+  if (cache.revision != map_.revision()) {
+    cache.revision = map_.revision();
+    ++cache.epoch;  // every brick is checked against the map before its next use
   }
   auto occupiedAt = [&](const VoxelKey& k) {
     return map_.state(k).occupancy == Occupancy::kOccupied;
@@ -261,13 +277,23 @@ void GridViewGain::collect(const Vec3& position, std::span<const double> yaws,
       return nullptr;
     const std::size_t slot = (std::size_t(bx) * cache.dims[1] + by) * cache.dims[2] + bz;
     std::int32_t& index = cache.table[slot];
-    if (index < 0) {
-      if (cache.pool_used == cache.pool.size()) cache.pool.push_back(std::make_unique<Brick>());
-      Brick& brick = *cache.pool[cache.pool_used];
-      const int x0 = x & ~(kBrickSide - 1), y0 = y & ~(kBrickSide - 1), z0 = z & ~(kBrickSide - 1);
+    const int x0 = x & ~(kBrickSide - 1), y0 = y & ~(kBrickSide - 1), z0 = z & ~(kBrickSide - 1);
+    const VoxelKey block_key{{std::uint16_t(x0), std::uint16_t(y0), std::uint16_t(z0)}};
+    if (index >= 0) {
+      Brick& brick = *cache.pool[std::size_t(index)];
+      if (brick.checked == cache.epoch) return &brick;
+      brick.checked = cache.epoch;
+      if (map_.blockView(block_key).changed() <= brick.filled) return &brick;  // still valid
+    }
+    {
+      const bool fresh = index < 0;
+      if (fresh && cache.pool_used == cache.pool.size())
+        cache.pool.push_back(std::make_unique<Brick>());
+      Brick& brick = *cache.pool[fresh ? cache.pool_used : std::size_t(index)];
       // A brick is one map block: one block look-up for its voxels.
-      const SemanticMap::BlockView block =
-          map_.blockView(VoxelKey{{std::uint16_t(x0), std::uint16_t(y0), std::uint16_t(z0)}});
+      const SemanticMap::BlockView block = map_.blockView(block_key);
+      brick.filled = map_.revision();
+      brick.checked = cache.epoch;
       brick.occupied.fill(0);
       for (int v = 0; v < kBrickVoxels; ++v) {
         const VoxelKey k{{std::uint16_t(x0 + (v & 7)), std::uint16_t(y0 + ((v >> 3) & 7)),
@@ -276,8 +302,10 @@ void GridViewGain::collect(const Vec3& position, std::span<const double> yaws,
           brick.occupied[std::size_t(v & 63)] |= std::uint8_t(1u << (v >> 6));
       }
       brick.value.fill(std::numeric_limits<float>::quiet_NaN());
-      index = std::int32_t(cache.pool_used++);
-      cache.used.push_back(slot);
+      if (fresh) {
+        index = std::int32_t(cache.pool_used++);
+        cache.used.push_back(slot);
+      }
       ++st.bricks_filled;
     }
     return cache.pool[std::size_t(index)].get();

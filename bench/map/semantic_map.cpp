@@ -48,6 +48,7 @@
 #include <tbb/parallel_invoke.h>
 
 #include <algorithm>
+#include <atomic>
 #include <bit>
 #include <chrono>
 #include <cmath>
@@ -138,7 +139,9 @@ struct SemanticMap::Storage {
       ++observed;
     }
     l = clampValue(l + delta, model.clamp_min_log_odds, model.clamp_max_log_odds);
+    block.changed = writing;
   }
+  std::uint64_t writing = 0;  // the revision the scan being inserted will give the map
 
   // The three-state class of an observed voxel's log-odds.
   Occupancy occupancy(float l) const {
@@ -168,6 +171,8 @@ struct SemanticMap::Storage {
 
 SemanticMap::SemanticMap(const MapConfig& config)
     : config_(config), coder_(config.resolution), storage_(std::make_unique<Storage>()) {
+  static std::atomic<std::uint64_t> next_history{1};
+  history_ = next_history.fetch_add(1, std::memory_order_relaxed);
   if (!(config.resolution > 0.0) || !std::isfinite(config.resolution))
     throw std::invalid_argument("map resolution must be a positive number of metres, got " +
                                 std::to_string(config.resolution));
@@ -225,6 +230,7 @@ void SemanticMap::insertScan(const ScanInput& scan, const InverseModel& model) {
   };
   // Stamps start at 0, so scan ids start at 1 (wraps after 2^32 scans; irrelevant in practice).
   const std::uint32_t scan_id = std::uint32_t(revision_ + 1);
+  st.writing = revision_ + 1;
   const Eigen::Vector3f origin = scan.origin.cast<float>();
   const double max_range = scan.max_range;
 
@@ -488,6 +494,7 @@ void SemanticMap::insertScan(const ScanInput& scan, const InverseModel& model) {
       ek = std::max(ek, floor) - pivot_entry;
     }
     block.flags[index] |= kSemanticFlag;
+    block.changed = st.writing;
   }
   st.profile.hit_update += seconds(t_free, Clock::now());
   ++st.profile.scans;
@@ -515,6 +522,8 @@ Occupancy SemanticMap::BlockView::occupancy(const VoxelKey& key) const {
   if (!(block_->flags[index] & kObservedFlag)) return Occupancy::kUnknown;
   return map_->storage_->occupancy(block_->log_odds[index]);
 }
+
+std::uint64_t SemanticMap::BlockView::changed() const { return block_ ? block_->changed : 0; }
 
 float SemanticMap::BlockView::logOdds(const VoxelKey& key) const {
   return block_ ? block_->log_odds[VoxelBlock::index(key)] : 0.0f;
@@ -831,6 +840,7 @@ SemanticMap SemanticMap::read(const std::string& path) {
     if (!(block.flags[v] & kObservedFlag)) ++st.observed;
     block.flags[v] = std::uint8_t(flags | kObservedFlag);
     block.log_odds[v] = log_odds;
+    block.changed = map.revision_;
     for (std::uint32_t k = 0; k < k_count; ++k) {
       const auto e = take<float>(in, path, "class log-odds");
       if (!(flags & kSemanticFlag)) continue;

@@ -125,6 +125,9 @@ class SemanticMap {
    public:
     Occupancy occupancy(const VoxelKey& key) const;  // key must lie in the viewed block
     float logOdds(const VoxelKey& key) const;        // 0 when unobserved
+    // The map revision after the last scan that changed a voxel of the block (0: none did, or
+    // there is no block): values derived from the block before that revision are still valid.
+    std::uint64_t changed() const;
 
    private:
     friend class SemanticMap;
@@ -141,6 +144,9 @@ class SemanticMap {
 
   std::size_t observedCount() const;
   std::uint64_t revision() const { return revision_; }
+  // Unique per constructed map (moves keep it): with revision() it names one state of one map, so
+  // a cache keyed by both cannot mistake another map for this one.
+  std::uint64_t history() const { return history_; }
   const FusionProfile& fusionProfile() const;
 
   // Counts and entropies over every voxel whose centre lies inside the bounds.
@@ -173,6 +179,7 @@ class SemanticMap {
   KeyCoder coder_;
   std::unique_ptr<Storage> storage_;
   std::uint64_t revision_ = 0;
+  std::uint64_t history_ = 0;
 };
 
 // OctoMap's ray traversal (Amanatides-Woo, as in OcTreeBaseImpl::computeRayKeys): the keys of the

@@ -32,6 +32,9 @@ struct VoxelBlock {
   std::array<std::uint32_t, kBlockVoxels> slot{};
   // Class log-odds against the pivot, planar: semantics[k * kBlockVoxels + v]; null until needed.
   std::unique_ptr<float[]> semantics;
+  // The map revision (SemanticMap::revision) after the last scan that changed one of its voxels:
+  // caches of derived values (the grid gain evaluator's bricks) stay valid while it is older.
+  std::uint64_t changed = 0;
 
   static int index(const VoxelKey& key) {
     constexpr int m = kBlockSide - 1;

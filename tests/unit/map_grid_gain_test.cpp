@@ -8,6 +8,7 @@
 #include <cmath>
 #include <numbers>
 #include <stdexcept>
+#include <thread>
 #include <vector>
 
 #include "gain_map_fixture.h"
@@ -311,6 +312,50 @@ TEST_F(GridGainTest, CachedValuesFollowTheMapRevision) {
     EXPECT_LT(after[i], before[i]);
     EXPECT_NEAR(after[i], ref[i], 1e-6) << "stale cached occupancy or values";
   }
+}
+
+// The cache keeps the bricks of blocks no scan changed since they were read: after a scan far
+// away nothing is read again, after one in view only the changed blocks are; the gains are a
+// fresh evaluator's either way.
+TEST_F(GridGainTest, BricksOfUnchangedBlocksAreKeptAcrossRevisions) {
+  buildScene();
+  const Rig rig = rig4(0.0);
+  const GridViewGain kept(map_, rig, bircher_, workspace(), 0.0, kExact);
+  const std::vector<double> yaws = yawSet(4);
+  const Vec3 at = positions()[0];
+  // Another evaluator on another thread (the cache is per thread: one here would reset it).
+  auto fresh = [&] {
+    std::vector<double> g(4);
+    std::thread([&] {
+      const GridViewGain other(map_, rig, bircher_, workspace(), 0.0, kExact);
+      other.evaluate(at, yaws, g, {});
+    }).join();
+    return g;
+  };
+  std::vector<double> g(4);
+  kept.evaluate(at, yaws, g, {});
+  const std::size_t first = GridViewGain::lastStats().bricks_filled;
+  ASSERT_GT(first, 10u);
+
+  // A scan 7 m away (the evaluator reads bricks within about 4.5 m): nothing to read again.
+  std::vector<Eigen::Vector3f> far;
+  for (int i = 0; i < 20; ++i) far.emplace_back(5.5f, 4.5f - 0.05f * i, 1.0f + 0.04f * i);
+  const std::uint64_t revision = map_.revision();
+  insert(Vec3(5.5, 5.5, 1.5), far);
+  ASSERT_GT(map_.revision(), revision);
+  kept.evaluate(at, yaws, g, {});
+  EXPECT_EQ(GridViewGain::lastStats().bricks_filled, 0u);
+  EXPECT_EQ(g, fresh());
+
+  // A scan through the view: the blocks it changed are read again, the others kept.
+  std::vector<Eigen::Vector3f> near;
+  for (int i = 0; i < 30; ++i) near.emplace_back(-1.0f + 0.1f * i, 1.8f, 0.2f);
+  insert(Vec3(0.2, 0.3, 0.3), near);
+  kept.evaluate(at, yaws, g, {});
+  const std::size_t again = GridViewGain::lastStats().bricks_filled;
+  EXPECT_GT(again, 0u);
+  EXPECT_LT(again, first);
+  EXPECT_EQ(g, fresh());
 }
 
 TEST_F(GridGainTest, TwoEvaluatorsOnOneThreadDoNotShareCachedValues) {
