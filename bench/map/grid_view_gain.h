@@ -24,8 +24,8 @@
 // test), so the frustum costs a few operations per column and camera instead of one test per voxel;
 // tilted cameras get the exact test per voxel. The gain of a yaw is then the sum, per column, of
 // the visible voxels' values over the union of its cameras' intervals. Occupancy and per-voxel
-// gains are cached in 8^3 bricks while the map revision stays the same: the nodes of one planning
-// step share most voxels.
+// gains are cached in 8^3 bricks (one per map block): the nodes of one planning step share most
+// voxels, and a brick is kept across map revisions until a scan changes its block.
 //
 // Approximations: lines start at the body position rather than at each camera (the rig's cameras
 // sit centimetres from it). Voxels whose path fraction f is at or below 0.3 count as hidden, at or
