@@ -2,6 +2,8 @@
 
 #include <algorithm>
 #include <array>
+#include <stdexcept>
+#include <string>
 
 #include "map/ray_times.h"
 
@@ -9,20 +11,19 @@ namespace nbv {
 
 namespace {
 
-constexpr int kMaxSumClasses = 16;  // SemanticMap's class limit
-
-// Open addressing on the packed key, sized for a chunk whose every ray ends in its own voxel (load
-// at most 1/2); cleared through the list of used slots.
+// Open addressing on VoxelKey::packed, sized for a chunk whose every ray ends in its own voxel
+// (load at most 1/2); cleared through the list of used slots.
 struct VoxelTable {
   static constexpr std::size_t kSize = 2 * kEndpointChunk;
+  static constexpr std::uint32_t kFree = ~std::uint32_t(0);
   std::vector<std::uint64_t> code = std::vector<std::uint64_t>(kSize);
   std::vector<std::uint32_t> entry = std::vector<std::uint32_t>(kSize, kFree);
   std::vector<std::uint32_t> used;
-  static constexpr std::uint32_t kFree = ~std::uint32_t(0);
 
-  // The slot of `c`: its entry, or a free slot where it goes.
-  std::size_t slot(std::uint64_t c) const {
-    std::size_t i = std::size_t((c * 0x9E3779B97F4A7C15ull) >> 50) & (kSize - 1);
+  // The slot of `key`: its entry, or a free slot where it goes.
+  std::size_t slot(const VoxelKey& key) const {
+    const std::uint64_t c = key.packed();
+    std::size_t i = VoxelKeyHash{}(key) & (kSize - 1);
     while (entry[i] != kFree && code[i] != c) i = (i + 1) & (kSize - 1);
     return i;
   }
@@ -31,18 +32,6 @@ struct VoxelTable {
     used.clear();
   }
 };
-
-std::uint64_t packed(const std::int32_t (&keys)[3][kRayChunk], std::size_t j) {
-  return std::uint64_t(std::uint16_t(keys[0][j])) |
-         std::uint64_t(std::uint16_t(keys[1][j])) << 16 |
-         std::uint64_t(std::uint16_t(keys[2][j])) << 32;
-}
-
-VoxelKey keyOf(std::uint64_t code) {
-  VoxelKey key;
-  for (int a = 0; a < 3; ++a) key.k[a] = std::uint16_t(code >> (16 * a));
-  return key;
-}
 
 }  // namespace
 
@@ -54,22 +43,25 @@ void findEndpointRuns(std::span<const Eigen::Vector3f> endpoints, std::size_t fi
   out.probs.clear();
   out.runs = 0;
   const bool semantic = !class_probs.empty() && num_classes > 0;
-  const std::size_t k_n = semantic ? std::size_t(std::min(num_classes, kMaxSumClasses)) : 0;
+  if (semantic && num_classes > kMaxClasses)
+    throw std::invalid_argument("findEndpointRuns: " + std::to_string(num_classes) +
+                                " classes; at most " + std::to_string(kMaxClasses));
+  const std::size_t k_n = semantic ? std::size_t(num_classes) : 0;
   thread_local VoxelTable table;
   table.clear();
   // The open run's sums live in locals until it ends; then they join its voxel's entry.
-  std::uint64_t code_open = 0;
+  VoxelKey key_open;
   std::uint32_t count = 0;
   double hits = 0.0;
-  std::array<double, kMaxSumClasses> probs{};
+  std::array<double, kMaxClasses> probs{};
   auto fold = [&] {
     ++out.runs;
-    const std::size_t i = table.slot(code_open);
+    const std::size_t i = table.slot(key_open);
     if (table.entry[i] == VoxelTable::kFree) {
-      table.code[i] = code_open;
+      table.code[i] = key_open.packed();
       table.entry[i] = std::uint32_t(out.voxels.size());
       table.used.push_back(std::uint32_t(i));
-      out.voxels.push_back({keyOf(code_open), count, hits});
+      out.voxels.push_back({key_open, count, hits});
       out.probs.insert(out.probs.end(), probs.begin(), probs.begin() + std::ptrdiff_t(k_n));
       return;
     }
@@ -87,18 +79,19 @@ void findEndpointRuns(std::span<const Eigen::Vector3f> endpoints, std::size_t fi
     const std::uint8_t* within = in_range + (c0 - first);
     for (std::size_t j = 0; j < m; ++j) {
       if ((flags[j] & kEndOffKeys) || !within[j]) continue;
-      const std::uint64_t code = packed(keys, j);
+      VoxelKey key;
+      for (int a = 0; a < 3; ++a) key.k[a] = std::uint16_t(keys[a][j]);
       const std::size_t i = c0 + j;
-      if (count == 0 || code != code_open) {
+      if (count == 0 || !(key == key_open)) {
         if (count > 0) fold();
-        code_open = code;
+        key_open = key;
         count = 0;
         hits = 0.0;
         std::fill(probs.begin(), probs.begin() + std::ptrdiff_t(k_n), 0.0);
       }
       hits += double(hit_log_odds[i]);
       ++count;
-      const float* p = class_probs.data() + i * std::size_t(semantic ? num_classes : 0);
+      const float* p = class_probs.data() + i * k_n;
       for (std::size_t k = 0; k < k_n; ++k) probs[k] += double(p[k]);
     }
   }

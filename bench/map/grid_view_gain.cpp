@@ -238,8 +238,7 @@ void GridViewGain::collect(const Vec3& position, std::span<const double> yaws,
   BrickCache& cache = brickCache();
   // Another evaluator, another map in this evaluator's map object (or one whose revision went
   // back), or a full pool: start afresh.
-  const bool other_map = cache.history != map_.history() || map_.revision() < cache.revision ||
-                         cache.revision == ~std::uint64_t(0);
+  const bool other_map = cache.history != map_.history() || map_.revision() < cache.revision;
   if (cache.owner != id_ || other_map || cache.pool_used > kMaxBricks) {
     cache.reset();
     if (cache.owner != id_) {
@@ -258,7 +257,6 @@ void GridViewGain::collect(const Vec3& position, std::span<const double> yaws,
     }
     cache.owner = id_;
     cache.history = map_.history();
-    cache.revision = map_.revision();
   }
   if (cache.revision != map_.revision()) {
     cache.revision = map_.revision();
