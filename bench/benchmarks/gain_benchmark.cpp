@@ -13,7 +13,8 @@
 //   ratio gain_vs_reference <reference CPU time / grid CPU time> (Bircher gain)
 //   ratio gain_vs_reference_semantic (semantic gain, vessel_bias)
 //   ratio gain_rays_vs_reference(_semantic) (the grid with exact rays).
-// `--quick` (or NBV_BENCH_QUICK=1) shortens the Google Benchmark part only.
+// `--quick` (or NBV_BENCH_QUICK=1) shortens the Google Benchmark part only; `--gain-range M` runs
+// the report at M metres instead of 8 (the planner's 15 m: the reference then takes ~10 s/100 poses).
 #include <benchmark/benchmark.h>
 
 #include <algorithm>
@@ -46,9 +47,12 @@ namespace {
 
 using namespace bench_map;  // NOLINT: the shared map fixture
 
-ViewGainOptions rangeOptions() {
+// The accuracy report's gain range (`--gain-range M`); the Google Benchmark part keeps kGainRange.
+double report_range = kGainRange;
+
+ViewGainOptions rangeOptions(double range = kGainRange) {
   ViewGainOptions o;
-  o.max_range = kGainRange;
+  o.max_range = range;
   return o;
 }
 
@@ -144,9 +148,10 @@ void report() {
   for (int which = 0; which < 2; ++which) {
     const GainFunction& g = which ? static_cast<const GainFunction&>(s.semantic) : s.bircher;
     const char* name = which ? "semantic(vessel_bias)" : "bircher";
-    const GridViewGain fast(*s.map, s.rig, g, s.workspace, kGainRange);
-    const GridViewGain rays(*s.map, s.rig, g, s.workspace, kGainRange, GridVisibility::rays());
-    const ReferenceViewGain reference(*s.map, s.rig, g, s.workspace, kGainRange);
+    const double range = report_range;
+    const GridViewGain fast(*s.map, s.rig, g, s.workspace, range);
+    const GridViewGain rays(*s.map, s.rig, g, s.workspace, range, GridVisibility::rays());
+    const ReferenceViewGain reference(*s.map, s.rig, g, s.workspace, range);
     const std::size_t n = s.positions.size();
     Accuracy acc_fast, acc_rays, acc_ref;
     std::vector<double> a(s.yaws.size()), r(s.yaws.size()), b(s.yaws.size());  // fast, rays, ref
@@ -154,7 +159,7 @@ void report() {
                            Accuracy& acc, bool grid) {
       const auto w0 = Clock::now();
       const double c0 = threadCpuSeconds();
-      view.evaluate(s.positions[i], s.yaws, out, rangeOptions());
+      view.evaluate(s.positions[i], s.yaws, out, rangeOptions(range));
       acc.cpu += threadCpuSeconds() - c0;
       acc.wall += std::chrono::duration<double>(Clock::now() - w0).count();
       if (grid) acc.work += GridViewGain::lastStats();
@@ -173,7 +178,7 @@ void report() {
       acc_rays.add(r, ref_gains[i]);
     }
     std::printf("%s: %zu poses x %d yaws, gain range %.0f m, scene %s\n", name, n, kYaws,
-                kGainRange, s.scene_path.c_str());
+                range, s.scene_path.c_str());
     std::printf(" grid (soft weights, the planner's):\n");
     acc_fast.print(n);
     std::printf(" grid with exact rays in between (GridVisibility::rays()):\n");
@@ -192,6 +197,20 @@ void report() {
 int main(int argc, char** argv) {
   nbv::bench_args::Args args = nbv::bench_args::parse(argc, argv, "--benchmark_min_time=0.2");
   const bool quick = args.quick;
+  for (auto it = args.argv.begin(); it != args.argv.end();) {
+    if (std::string(*it) != "--gain-range") {
+      ++it;
+      continue;
+    }
+    char* end = nullptr;
+    const double r = it + 1 != args.argv.end() ? std::strtod(*(it + 1), &end) : 0.0;
+    if (!end || *end != '\0' || !(r > 0.0)) {
+      std::fprintf(stderr, "gain_benchmark: --gain-range needs a positive number of metres\n");
+      return 2;
+    }
+    nbv::report_range = r;
+    it = args.argv.erase(it, it + 2);
+  }
   int n = args.argc();
   nbv::prepare(quick);
   benchmark::Initialize(&n, args.argv.data());
