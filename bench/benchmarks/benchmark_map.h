@@ -1,7 +1,8 @@
 // The map both gain_benchmark and plan_benchmark measure on: a real scene (NBV_BENCH_SCENE, else
 // scenes/shipyard, else scenes/ci_dock), rig M3 at 512 x 288, scans rendered from 10 poses along
 // the workspace and fused with OctoMap's model and oracle-like class probabilities, so the map has
-// free, occupied and unknown space; and 200 seeded unoccupied positions with 8 quantized yaws.
+// free, occupied and unknown space; and 200 (or `poses`) seeded unoccupied positions with 8
+// quantized yaws (the first 200 are the same whatever their number).
 #pragma once
 
 #include <cmath>
@@ -46,7 +47,7 @@ inline Setup& setup() {
   return s;
 }
 
-inline void prepare(bool quick) {
+inline void prepare(bool quick, int poses = 200) {
   Setup& s = setup();
   s.quick = quick;
   s.scene_path = bench_args::scenePath();
@@ -97,7 +98,7 @@ inline void prepare(bool quick) {
   }
   Rng rng(7);
   // Poses near what was mapped (within the gain range of a scan pose), so occlusion matters.
-  while (s.positions.size() < 200) {
+  while (s.positions.size() < std::size_t(poses)) {
     const Vec3 p(rng.uniform(ws.min[0], ws.max[0]), rng.uniform(ws.min[1], ws.max[1]),
                  rng.uniform(ws.min[2] + 0.5, ws.max[2] - 0.5));
     if (s.map->state(s.map->coder().key(p)).occupancy == Occupancy::kOccupied) continue;

@@ -14,7 +14,8 @@
 //   ratio gain_vs_reference_semantic (semantic gain, vessel_bias)
 //   ratio gain_rays_vs_reference(_semantic) (the grid with exact rays).
 // `--quick` (or NBV_BENCH_QUICK=1) shortens the Google Benchmark part only; `--gain-range M` runs
-// the report at M metres instead of 8 (the planner's 15 m: the reference then takes ~10 s/100 poses).
+// the report at M metres instead of 8 (the planner's 15 m: the reference then takes ~15 s per 100
+// poses), `--poses N` over N poses instead of 200 (the first 200 stay the same).
 #include <benchmark/benchmark.h>
 
 #include <algorithm>
@@ -197,22 +198,28 @@ void report() {
 int main(int argc, char** argv) {
   nbv::bench_args::Args args = nbv::bench_args::parse(argc, argv, "--benchmark_min_time=0.2");
   const bool quick = args.quick;
+  int poses = 200;
   for (auto it = args.argv.begin(); it != args.argv.end();) {
-    if (std::string(*it) != "--gain-range") {
+    const std::string flag = *it;
+    if (flag != "--gain-range" && flag != "--poses") {
       ++it;
       continue;
     }
     char* end = nullptr;
-    const double r = it + 1 != args.argv.end() ? std::strtod(*(it + 1), &end) : 0.0;
-    if (!end || *end != '\0' || !(r > 0.0)) {
-      std::fprintf(stderr, "gain_benchmark: --gain-range needs a positive number of metres\n");
+    const double v = it + 1 != args.argv.end() ? std::strtod(*(it + 1), &end) : 0.0;
+    if (!end || *end != '\0' || !(v > 0.0) || (flag == "--poses" && v != std::floor(v))) {
+      std::fprintf(stderr, "gain_benchmark: %s needs a positive %s\n", flag.c_str(),
+                   flag == "--poses" ? "whole number" : "number of metres");
       return 2;
     }
-    nbv::report_range = r;
+    if (flag == "--poses")
+      poses = int(v);
+    else
+      nbv::report_range = v;
     it = args.argv.erase(it, it + 2);
   }
   int n = args.argc();
-  nbv::prepare(quick);
+  nbv::prepare(quick, poses);
   benchmark::Initialize(&n, args.argv.data());
   benchmark::RunSpecifiedBenchmarks();
   nbv::report();

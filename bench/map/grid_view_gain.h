@@ -28,13 +28,15 @@
 // voxels, and a brick is kept across map revisions until a scan changes its block.
 //
 // Approximations: lines start at the body position rather than at each camera (the rig's cameras
-// sit centimetres from it). Voxels whose path fraction f is at or below 0.3 count as hidden, at or
-// above 0.7 as visible, and (the default, soft_from = 0) those in between count with weight f on
+// sit centimetres from it). Voxels whose path fraction f is at or below 0.2 count as hidden, at or
+// above 0.8 as visible, and (the default, soft_from = 0) those in between count with weight f on
 // their value instead of getting an exact ray: no ray at all is cast. Measured on the shipyard
-// benchmark map (gain_benchmark, 200 poses x 8 yaws, 8 m): median relative gain error 0.25 %
-// (Bircher; semantic 0.26 %), best yaw strictly the same in 93.5 % (92.0 %) of the poses, against
-// 0.03 % / 95.5 % (0.04 % / 96.5 %) with exact rays in between (GridVisibility::rays(), thresholds
-// 0.2 / 0.8, the default before); planning at 15 m is 1.2-1.3x faster with it (plan_benchmark).
+// benchmark map (gain_benchmark, 200 poses x 8 yaws), Bircher (semantic): at 8 m median relative
+// gain error 0.36 % (0.32 %), best yaw strictly the same in 92.0 % (91.0 %) of the poses; at the
+// planner's 15 m 1.00 % (0.73 %) and 91.0 % (93.5 %), over 600 poses 91.7 % (95.3 %). The band
+// 0.3 / 0.7 used before gave 88.0 % for Bircher at 15 m on the same 200 poses (90.3 % over 600) and
+// undercounted by 2.1 % on average there. Exact rays in between (GridVisibility::rays(), same band)
+// give 0.03 % / 95.5 % at 8 m and 0.19 % / 92.5 % at 15 m for Bircher, at 1.3-1.5x the plan time.
 // GridVisibility::exact() decides every voxel exactly.
 #pragma once
 
@@ -57,8 +59,8 @@ struct GridVisibility {
   // below `hidden` the voxel is hidden, at or above `visible` visible, in between one exact ray
   // decides (or, see soft_from, the fraction weighs it). hidden = 0 and visible = 1 with
   // soft_from < 0 make every decision exact (from the body position).
-  float hidden = 0.3f;
-  float visible = 0.7f;
+  float hidden = 0.2f;
+  float visible = 0.8f;
   // Values one voxel in stride^3 (those whose keys are multiples of stride on every axis) and
   // weighs it stride^3: an estimate of the sum at a fraction of the cost. 1 = every voxel.
   int stride = 1;
