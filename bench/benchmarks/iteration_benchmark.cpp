@@ -8,7 +8,8 @@
 // where they can) and the median of each phase, for the grid evaluator (the bench's default) and,
 // as the baseline in the same run, for the reference (nbvplanner-style) evaluator, and
 //   ratio iteration_vs_reference_gain <median baseline iteration / median grid iteration>;
-// then the grid run again with the approximate free-space fusion of fusion.free_stride = 2.
+// then the grid run again with the approximate free-space fusion of fusion.free_stride = 2, and
+// once more with plan_benchmark's planner (>= 30 nodes, greedy_quantized over 8 yaws).
 // `--quick` (or NBV_BENCH_QUICK=1): 12 iterations with the grid, 3 with the reference.
 #include <benchmark/benchmark.h>
 
@@ -55,8 +56,10 @@ double median(std::vector<double> v) {
 
 enum class Evaluator { kGrid, kReference };
 
+// `plan_line`: the planner as plan_benchmark runs it (a tree of at least 30 nodes, greedy_quantized
+// over 8 yaws) instead of run.yaml's 15 nodes with uniform yaws.
 Phases runEpisode(const std::string& scene_path, Evaluator which, int iterations,
-                  int free_stride = 1) {
+                  int free_stride = 1, bool plan_line = false) {
   constexpr double kResolution = 0.4;
   World world(scene_path, kResolution);
   const SceneDescription& scene = world.scene();
@@ -91,6 +94,10 @@ Phases runEpisode(const std::string& scene_path, Evaluator which, int iterations
   settings.gain_range = 15.0;
   settings.extension_range = 3.0;
   settings.uav_radius = 0.6;
+  if (plan_line) {
+    settings.initial_iterations = 30;
+    settings.orientation = rrt::Orientation::kGreedyQuantized;
+  }
   rrt::Explorer planner(settings, services);
   const InverseModel inverse = sensor.inverseModel();
   RenderOptions render_options;
@@ -170,5 +177,10 @@ int main(int argc, char** argv) {
   const nbv::Phases fast =
       nbv::runEpisode(scene, nbv::Evaluator::kGrid, args.quick ? 12 : 40, /*free_stride=*/2);
   nbv::print("grid evaluator, fusion.free_stride 2", fast);
+  // The planning time in the loop (warm caches, the map of a real episode) with plan_benchmark's
+  // planner settings.
+  const nbv::Phases line = nbv::runEpisode(scene, nbv::Evaluator::kGrid, args.quick ? 12 : 40, 1,
+                                           /*plan_line=*/true);
+  nbv::print("grid evaluator, >= 30 nodes x 8 yaws (greedy_quantized)", line);
   return 0;
 }
