@@ -5,7 +5,7 @@ are class ids into the dataset's "classes"; load() maps them onto the model's cl
 so a dataset with a different class order still trains the same channels.
 
 Augmentation runs on whole batches in torch, drawn from a torch.Generator, so a seed fixes it:
-random scaled crop and horizontal flip (geometry, labels follow with nearest sampling), optional
+random scaled crop (or a native-scale crop with mild zoom jitter) and horizontal flip (geometry, labels follow with nearest sampling), optional
 per-class recolouring (class_colour) and per-class surface patterns (class_pattern), then a heavy colour chain for crossing the style gap (brightness, contrast, saturation, hue rotation,
 channel permutation, grayscale, inversion, gamma, per-channel gain, blur, noise).
 """
@@ -98,16 +98,25 @@ def _u(g, n, lo, hi):
     return lo + (hi - lo) * torch.rand(n, generator=g)
 
 
-def geometric(x, y, out_size, g, scale=(0.25, 1.0)):
+def geometric(x, y, out_size, g, scale=(0.25, 1.0), native=None):
     """Random crop of area fraction `scale` (keeps aspect), resized to out_size, and horizontal
-    flip. x float N3HW in [0,1], y long NHW."""
+    flip. x float N3HW in [0,1], y long NHW. With `native` = (lo, hi), the crop is instead
+    out_size / z with the zoom z log-uniform in [lo, hi] (1: image pixels at their own scale, so
+    objects keep their test-time size; clipped to the image)."""
     n, _, h, w = x.shape
     xs, ys = [], []
-    s = _u(g, n, scale[0], scale[1]).sqrt()
+    if native is None:
+        s = _u(g, n, scale[0], scale[1]).sqrt()
+    else:
+        s = torch.exp(-_u(g, n, math.log(native[0]), math.log(native[1])))
     fx, fy = torch.rand(n, generator=g), torch.rand(n, generator=g)
     flip = torch.rand(n, generator=g) < 0.5
     for i in range(n):
-        ch, cw = max(8, int(round(h * s[i].item()))), max(8, int(round(w * s[i].item())))
+        if native is None:
+            ch, cw = max(8, int(round(h * s[i].item()))), max(8, int(round(w * s[i].item())))
+        else:
+            ch = min(h, max(8, int(round(out_size[0] * s[i].item()))))
+            cw = min(w, max(8, int(round(out_size[1] * s[i].item()))))
         y0, x0 = int(fy[i].item() * (h - ch)), int(fx[i].item() * (w - cw))
         xi = x[i:i + 1, :, y0:y0 + ch, x0:x0 + cw]
         yi = y[i:i + 1, y0:y0 + ch, x0:x0 + cw]
@@ -352,7 +361,7 @@ class _EpochBatches(torch.utils.data.Dataset):
         y = torch.from_numpy(o.lab[idx]).long()
         if o.augment:
             g = torch.Generator().manual_seed(_batch_seed(o.seed, self.epoch, b))
-            x, y = geometric(x, y, o.out_size, g, o.crop_area)
+            x, y = geometric(x, y, o.out_size, g, o.crop_area, o.native)
             if o.class_colour > 0:
                 x = class_colour(x, y, g, o.class_colour)
             if o.class_pattern > 0:
@@ -371,7 +380,8 @@ class Batches:
 
     def __init__(self, rgb, lab, batch, seed, out_size, mean, std, augment=True,
                  crop_area=(0.25, 1.0), workers=1, colour_strength=1.0, blur=(0.3, 1.5),
-                 class_colour=0.0, class_pattern=0.0, sky=None):
+                 class_colour=0.0, class_pattern=0.0, sky=None, native=None):
+        self.native = tuple(native) if native else None
         self.class_colour, self.class_pattern, self.sky = class_colour, class_pattern, sky
         self.rgb, self.lab, self.colour_strength, self.blur = rgb, lab, colour_strength, blur
         self.batch, self.out_size, self.mean, self.std = batch, out_size, mean, std

@@ -15,6 +15,13 @@ the last finished stage when the checkpoint's recipe matches the config):
     a stage's `grow` entry (model.py arch keys) first switches to a larger net holding the
     trained weights, whose new blocks start as identities (checked), and `new_lr_mult` trains
     those new blocks at that multiple of the stage's lr (their own AdamW parameter group);
+    a stage's `fold_bn` folds every BatchNorm into its conv (fold.py) before it trains, and from
+    then on the BNs stay in eval mode (no batch statistics, so any batch size); `native_scale`
+    [lo, hi] takes crops of the stage's size at the images' own pixel scale (zoom jitter lo..hi)
+    instead of downscaled area crops; `aux_weight` in a stage overrides the config's; `warmup`
+    ramps the lr up linearly over that many steps; `val_every` logs the validation sets (and
+    `fit_check`, the training-image fit) every that many steps; `ema` (needs fold_bn) ends the
+    stage with the exponential moving average of its weights (that decay per step);
  4. export to ONNX + sidecars (export.py), evaluation on the test sets (evaluate.py), and
     MODEL_CARD.md beside the model.
 """
@@ -37,6 +44,7 @@ sys.path.insert(0, HERE)
 import data  # noqa: E402
 import evaluate  # noqa: E402
 import export  # noqa: E402
+import fold  # noqa: E402
 from model import BiSeNetSmall, count_params, is_grown  # noqa: E402
 
 ROOT = os.path.abspath(os.path.join(HERE, "..", "..", ".."))
@@ -132,6 +140,43 @@ def grow(cfg, model, si):
     return grown
 
 
+def frozen_at(cfg, n):
+    """Whether the BNs are folded and frozen after the first n stages."""
+    return any(st.get("fold_bn") for st in cfg["stages"][:n])
+
+
+def fit_check(cfg, model, tag):
+    """Validation sets, plus the training-image fit (`fit_check`: a training dataset's first
+    `limit` images, no augmentation) if the config asks for it; logs and returns the scores."""
+    out = {}
+    specs = list(cfg.get("val", []))
+    if cfg.get("fit_check"):
+        specs.append(dict(cfg["fit_check"], name="fit"))
+    for spec in specs:
+        vrgb, vlab, _, _ = data.load(dataset_dir(cfg["work"], spec), cfg["classes"],
+                                     limit=spec.get("limit"))
+        sc = evaluate.evaluate(model, vrgb, vlab, cfg["classes"], cfg["mean"], cfg["std"])
+        out[spec["name"]] = {k: v for k, v in sc.items() if k != "confusion"}
+        log("%s: %s" % (tag, evaluate.format_scores(spec["name"], sc)))
+    return out
+
+
+def init_from_onnx(cfg, ckpt_path, onnx_path, n, seconds):
+    """Writes a checkpoint of the first n stages holding the weights of an exported model (folded,
+    fold.load_onnx), for when the stage checkpoints behind a shipped model are gone; training
+    then resumes after stage n, which must fold the BNs (the exported weights are folded)."""
+    if not cfg["stages"][n].get("fold_bn"):
+        raise RuntimeError("--init-onnx: stage %d must have fold_bn" % (n + 1))
+    torch.manual_seed(cfg["seed"])
+    model = BiSeNetSmall(num_classes=len(cfg["classes"]), **arch_at(cfg, n))
+    fold.load_onnx(model, onnx_path)
+    torch.save({"state_dict": model.state_dict(), "optimizer": None, "classes": cfg["classes"],
+                "mean": cfg["mean"], "std": cfg["std"], "arch": arch_at(cfg, n),
+                "recipe": _recipe(cfg), "stages": cfg["stages"][:n], "history": [],
+                "train_seconds": seconds, "from_onnx": export.sha256_of(onnx_path)}, ckpt_path)
+    log("wrote %s: stages 1-%d from %s" % (ckpt_path, n, onnx_path))
+
+
 def st_grow(cfg, si):
     return json.dumps(cfg["stages"][si].get("grow"))
 
@@ -196,8 +241,35 @@ def train(cfg, ckpt_path):
         if st.get("grow"):
             model = grow(cfg, model, si)
             opt = new_opt(grouped_at(si + 1))  # the grown net has new parameters
-        if st.get("reset_optimizer") or (grouped_at(si + 1) and not grouped_at(si)):
+        if st.get("fold_bn"):
+            model.eval()
+            x = torch.randn(2, 3, 144, 256, generator=torch.Generator().manual_seed(si))
+            with torch.no_grad():
+                before_fold = model(x)
+                fold.fold_bn(model)
+                diff = (model(x) - before_fold).abs().max().item()
+            log("stage %d: folded the BNs (max output change %.2e)" % (si + 1, diff))
+            if diff > 1e-3:
+                raise RuntimeError("stage %d: folding changed the output by %g" % (si + 1, diff))
+        if st.get("reset_optimizer") or st.get("fold_bn") or (
+                grouped_at(si + 1) and not grouped_at(si)):
             opt = new_opt(grouped_at(si + 1))
+        frozen = frozen_at(cfg, si + 1)
+        # Optional exponential moving average of the weights (`ema`: decay per step); the stage
+        # ends with the averaged weights. Only with frozen BNs, whose buffers then never change.
+        if st.get("ema") and not frozen:
+            raise RuntimeError("stage %d: ema needs fold_bn (frozen BNs)" % (si + 1))
+        params = list(model.parameters())
+        ema = [p.detach().clone() for p in params] if st.get("ema") else None
+
+        def swap_ema():
+            if ema is not None:
+                with torch.no_grad():
+                    for p, e in zip(params, ema):
+                        tmp = p.detach().clone()
+                        p.copy_(e)
+                        e.copy_(tmp)
+        aux_w = st.get("aux_weight", cfg["aux_weight"])
         mult = st.get("new_lr_mult", 1.0)
         if loaded_specs != stage_specs(cfg, si):
             rgb = lab = None  # free the old arrays before loading the larger set
@@ -210,6 +282,7 @@ def train(cfg, ckpt_path):
                                blur=tuple(st.get("blur", (0.3, 1.5))),
                                class_colour=st.get("class_colour", 0.0),
                                class_pattern=st.get("class_pattern", 0.0),
+                               native=st.get("native_scale"),
                                sky=cfg["classes"].index("Sky") if "Sky" in cfg["classes"]
                                else None)
         # Optional per-class loss weights (e.g. to lift the rare Unknown class).
@@ -221,22 +294,41 @@ def train(cfg, ckpt_path):
         total, step, epoch = st["steps"], 0, 0
         while step < total:
             model.train()
+            if frozen:
+                fold.freeze_bn(model)
             te, loss_sum, n = time.time(), 0.0, 0
             for x, y in batches:
+                # Optional linear warm-up: a fresh Adam's first steps are ~lr on every weight.
+                warm = min(1.0, (step + 1) / st["warmup"]) if st.get("warmup") else 1.0
                 for group in opt.param_groups:
-                    group["lr"] = poly(st["lr"], step, total) * (mult if group.get("grown")
-                                                                  else 1.0)
+                    group["lr"] = warm * poly(st["lr"], step, total) * (
+                        mult if group.get("grown") else 1.0)
                 out, a16, a32 = model(x)
-                loss = ce(out, y) + cfg["aux_weight"] * (ce(a16, y) + ce(a32, y))
+                loss = ce(out, y) + (aux_w * (ce(a16, y) + ce(a32, y)) if aux_w else 0.0)
                 opt.zero_grad()
                 loss.backward()
                 opt.step()
+                if ema is not None:
+                    with torch.no_grad():
+                        torch._foreach_mul_(ema, st["ema"])
+                        torch._foreach_add_(ema, [p.detach() for p in params],
+                                            alpha=1.0 - st["ema"])
                 loss_sum += loss.item()
                 n += 1
                 step += 1
                 if step % 50 == 0:
                     log("  step %d/%d loss %.4f (%.2f s/step)" % (step, total, loss.item(),
                                                                  (time.time() - te) / n))
+                if st.get("val_every") and step % st["val_every"] == 0 and step < total:
+                    # Informational only (the recipe keeps the stage's last weights).
+                    swap_ema()  # the averaged weights are the ones the stage would keep
+                    history.append({"stage": si, "step": step,
+                                    "val": fit_check(cfg, model, "stage %d step %d%s" % (
+                                        si + 1, step, " (ema)" if ema is not None else ""))})
+                    swap_ema()
+                    model.train()
+                    if frozen:
+                        fold.freeze_bn(model)
                 if step >= total:
                     break
             row = {"stage": si, "epoch": epoch, "steps": n, "size": st["size"],
@@ -245,6 +337,10 @@ def train(cfg, ckpt_path):
             log("stage %d epoch %d size %s loss %.4f (%d steps, %.0f s, total %.0f s)" %
                 (si, epoch, st["size"], row["loss"], n, row["seconds"], time.time() - t0))
             epoch += 1
+        if ema is not None:
+            swap_ema()
+            log("stage %d: kept the moving average of the weights (decay %g)" % (si + 1,
+                                                                                 st["ema"]))
         torch.save({"state_dict": model.state_dict(), "optimizer": opt.state_dict(),
                     "classes": cfg["classes"], "mean": cfg["mean"], "std": cfg["std"],
                     "arch": arch_at(cfg, si + 1), "recipe": _recipe(cfg), "stages": cfg["stages"][:si + 1],
@@ -253,11 +349,8 @@ def train(cfg, ckpt_path):
         # the recipe and training resumed from the one before.
         shutil.copyfile(ckpt_path, os.path.join(os.path.dirname(ckpt_path),
                                                 "checkpoint_stage%d.pt" % (si + 1)))
-        for spec in cfg.get("val", []):
-            vrgb, vlab, _, _ = data.load(dataset_dir(cfg["work"], spec), cfg["classes"])
-            s = evaluate.evaluate(model, vrgb, vlab, cfg["classes"], cfg["mean"], cfg["std"])
-            log("after stage %d: %s" % (si + 1, evaluate.format_scores(spec["name"], s)))
-            model.train()
+        fit_check(cfg, model, "after stage %d" % (si + 1))
+        model.train()
     return model.eval(), history, time.time() - t0
 
 
@@ -272,6 +365,12 @@ def main():
                         help="stop after training (no export, no test-set evaluation)")
     parser.add_argument("--no-test", action="store_true",
                         help="evaluate only the validation sets (keeps the test sets unseen)")
+    parser.add_argument("--init-onnx", metavar="ONNX",
+                        help="with no WORK/checkpoint.pt: start after --init-stages stages from "
+                             "this exported model's (folded) weights")
+    parser.add_argument("--init-stages", type=int, help="stages the --init-onnx model finished")
+    parser.add_argument("--init-minutes", type=float, default=0.0,
+                        help="training time of those stages, for the card")
     args = parser.parse_args()
     with open(args.config) as f:
         cfg = json.load(f)
@@ -293,6 +392,9 @@ def main():
     train_images = sum(len(data.image_names(dataset_dir(cfg["work"], s))) for s in all_train)
 
     ckpt_path = os.path.join(cfg["work"], "checkpoint.pt")
+    if args.init_onnx and not os.path.isfile(ckpt_path):
+        init_from_onnx(cfg, ckpt_path, rooted(args.init_onnx), args.init_stages,
+                       args.init_minutes * 60.0)
     if args.skip_train:
         ckpt = torch.load(ckpt_path, map_location="cpu")
         model = BiSeNetSmall(num_classes=len(cfg["classes"]), **ckpt.get("arch", cfg["arch"]))
