@@ -54,6 +54,17 @@ def write(path, info, config_path, root):
         if st.get("new_lr_mult"):
             text += ", grown blocks at %g x the lr (own parameter group, fresh optimizer)" % (
                 st["new_lr_mult"])
+        if st.get("fold_bn"):
+            text += ", BatchNorm folded first and frozen from here on (no batch statistics)"
+        if st.get("native_scale"):
+            text += ", crops at the images' own scale (zoom %g-%g) instead of area crops" % tuple(
+                st["native_scale"])
+        if st.get("warmup"):
+            text += ", %d warm-up steps" % st["warmup"]
+        if st.get("ema"):
+            text += ", ends with the moving average of its weights (decay %g)" % st["ema"]
+        if "aux_weight" in st:
+            text += ", aux weight %g" % st["aux_weight"]
         if st.get("grow"):
             text += ", first grows the net (%s; new blocks start as identities, fresh optimizer)" % (
                 _grow_text(st["grow"]))
