@@ -1,6 +1,8 @@
 // What every benchmark program shares: the scene it measures on and its command line.
 #pragma once
 
+#include <algorithm>
+#include <cmath>
 #include <cstdlib>
 #include <cstring>
 #include <filesystem>
@@ -43,6 +45,31 @@ inline Args parse(int argc, char** argv, const char* quick_min_time = nullptr) {
   }
   if (a.quick && quick_min_time) a.argv.push_back(const_cast<char*>(quick_min_time));
   return a;
+}
+
+// Removes `flag` from a.argv; whether it was there.
+inline bool takeFlag(Args& a, const char* flag) {
+  const auto it = std::find_if(a.argv.begin(), a.argv.end(),
+                               [&](const char* s) { return std::strcmp(s, flag) == 0; });
+  if (it == a.argv.end()) return false;
+  a.argv.erase(it);
+  return true;
+}
+
+// Removes `flag VALUE` from a.argv and returns VALUE as a positive number (a whole one when
+// `whole`), or `fallback` when the flag is absent; throws std::invalid_argument naming the flag
+// when VALUE is missing or not such a number.
+inline double takePositive(Args& a, const char* flag, double fallback, bool whole = false) {
+  const auto it = std::find_if(a.argv.begin(), a.argv.end(),
+                               [&](const char* s) { return std::strcmp(s, flag) == 0; });
+  if (it == a.argv.end()) return fallback;
+  char* end = nullptr;
+  const double v = it + 1 != a.argv.end() ? std::strtod(*(it + 1), &end) : 0.0;
+  if (!end || *end != '\0' || !(v > 0.0) || (whole && v != std::floor(v)))
+    throw std::invalid_argument(std::string(flag) + " needs a positive " +
+                                (whole ? "whole number" : "number"));
+  a.argv.erase(it, it + 2);
+  return v;
 }
 
 }  // namespace nbv::bench_args

@@ -27,6 +27,7 @@
 #include <ctime>
 #include <filesystem>
 #include <numbers>
+#include <stdexcept>
 #include <string>
 #include <vector>
 
@@ -199,24 +200,12 @@ int main(int argc, char** argv) {
   nbv::bench_args::Args args = nbv::bench_args::parse(argc, argv, "--benchmark_min_time=0.2");
   const bool quick = args.quick;
   int poses = 200;
-  for (auto it = args.argv.begin(); it != args.argv.end();) {
-    const std::string flag = *it;
-    if (flag != "--gain-range" && flag != "--poses") {
-      ++it;
-      continue;
-    }
-    char* end = nullptr;
-    const double v = it + 1 != args.argv.end() ? std::strtod(*(it + 1), &end) : 0.0;
-    if (!end || *end != '\0' || !(v > 0.0) || (flag == "--poses" && v != std::floor(v))) {
-      std::fprintf(stderr, "gain_benchmark: %s needs a positive %s\n", flag.c_str(),
-                   flag == "--poses" ? "whole number" : "number of metres");
-      return 2;
-    }
-    if (flag == "--poses")
-      poses = int(v);
-    else
-      nbv::report_range = v;
-    it = args.argv.erase(it, it + 2);
+  try {
+    nbv::report_range = nbv::bench_args::takePositive(args, "--gain-range", nbv::report_range);
+    poses = int(nbv::bench_args::takePositive(args, "--poses", poses, /*whole=*/true));
+  } catch (const std::invalid_argument& e) {
+    std::fprintf(stderr, "gain_benchmark: %s\n", e.what());
+    return 2;
   }
   int n = args.argc();
   nbv::prepare(quick, poses);

@@ -195,14 +195,7 @@ void print(const char* what, double range, const PlanTimes& t) {
 int main(int argc, char** argv) {
   nbv::bench_args::Args args = nbv::bench_args::parse(argc, argv, "--benchmark_min_time=0.2");
   const bool quick = args.quick;
-  bool with_reference = true;
-  for (auto it = args.argv.begin(); it != args.argv.end();)
-    if (std::string(*it) == "--no-reference") {
-      with_reference = false;
-      it = args.argv.erase(it);
-    } else {
-      ++it;
-    }
+  const bool with_reference = !nbv::bench_args::takeFlag(args, "--no-reference");
   int n = args.argc();
   nbv::bench_map::prepare(quick);
   benchmark::Initialize(&n, args.argv.data());

@@ -277,21 +277,18 @@ void GridViewGain::collect(const Vec3& position, std::span<const double> yaws,
     std::int32_t& index = cache.table[slot];
     const int x0 = x & ~(kBrickSide - 1), y0 = y & ~(kBrickSide - 1), z0 = z & ~(kBrickSide - 1);
     const VoxelKey block_key{{std::uint16_t(x0), std::uint16_t(y0), std::uint16_t(z0)}};
-    if (index >= 0) {
-      Brick& brick = *cache.pool[std::size_t(index)];
-      if (brick.checked == cache.epoch) return &brick;
-      brick.checked = cache.epoch;
-      if (map_.blockView(block_key).changed() <= brick.filled) return &brick;  // still valid
-    }
+    const bool fresh = index < 0;
+    if (!fresh && cache.pool[std::size_t(index)]->checked == cache.epoch)
+      return cache.pool[std::size_t(index)].get();
+    // A brick is one map block: one block look-up for its voxels, and for its change stamp.
+    const SemanticMap::BlockView block = map_.blockView(block_key);
     {
-      const bool fresh = index < 0;
       if (fresh && cache.pool_used == cache.pool.size())
         cache.pool.push_back(std::make_unique<Brick>());
       Brick& brick = *cache.pool[fresh ? cache.pool_used : std::size_t(index)];
-      // A brick is one map block: one block look-up for its voxels.
-      const SemanticMap::BlockView block = map_.blockView(block_key);
-      brick.filled = map_.revision();
       brick.checked = cache.epoch;
+      if (!fresh && block.changed() <= brick.filled) return &brick;  // still valid
+      brick.filled = map_.revision();
       brick.occupied.fill(0);
       for (int v = 0; v < kBrickVoxels; ++v) {
         const VoxelKey k{{std::uint16_t(x0 + (v & 7)), std::uint16_t(y0 + ((v >> 3) & 7)),

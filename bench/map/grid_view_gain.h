@@ -70,8 +70,12 @@ struct GridVisibility {
   double soft_from = 0.0;
 
   static GridVisibility exact() { return {0.0f, 1.0f, 1, -1.0}; }
-  // The previous default: thresholds 0.2 / 0.8 and an exact ray for every voxel in between.
-  static GridVisibility rays() { return {0.2f, 0.8f, 1, -1.0}; }
+  // The default's band, with an exact ray for every voxel in between instead of soft weights.
+  static GridVisibility rays() {
+    GridVisibility v;
+    v.soft_from = -1.0;
+    return v;
+  }
 };
 
 // Counters of the last evaluate() on this thread, for benchmarks and tests.

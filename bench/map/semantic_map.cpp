@@ -229,8 +229,8 @@ void SemanticMap::insertScan(const ScanInput& scan, const InverseModel& model) {
     return std::chrono::duration<double>(b - a).count();
   };
   // Stamps start at 0, so scan ids start at 1 (wraps after 2^32 scans; irrelevant in practice).
-  const std::uint32_t scan_id = std::uint32_t(revision_ + 1);
   st.writing = revision_ + 1;
+  const std::uint32_t scan_id = std::uint32_t(st.writing);
   const Eigen::Vector3f origin = scan.origin.cast<float>();
   const double max_range = scan.max_range;
 
