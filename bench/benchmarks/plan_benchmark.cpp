@@ -9,6 +9,14 @@
 // plans taking turns with the default's), and
 //   ratio plan_grid_vs_grid_rays <grid-with-rays plan time / grid plan time> (and _8m),
 //   ratio plan_grid_vs_reference <reference-evaluator plan time / grid plan time>.
+// Then the planning step in an episode of the loop (benchmark_episode.h: the maps of a real run,
+// the caches as the loop leaves them, the remaining branch re-inserted), run.yaml's planner (tree of
+// at least 30 nodes, gain range 15 m): from the start pose, `warm` iterations run, then the next
+// ones timed (CPU time of the planning thread), for uniform yaw with Bircher's gain (run.yaml's
+// defaults), uniform with the semantic gain (vessel_bias) and greedy_quantized over 8 yaws with the
+// semantic gain; and as the baseline, run.yaml's episode again with the reference evaluator from
+// iteration `warm` on (the same states up to there):
+//   ratio plan_loop_vs_reference <reference plan time / grid plan time, run.yaml's defaults>.
 // `--quick` (or NBV_BENCH_QUICK=1) plans fewer times; `--no-reference` skips the reference plans
 // (for profiling the grid evaluator).
 #include <benchmark/benchmark.h>
@@ -18,11 +26,13 @@
 #include <ctime>
 #include <functional>
 #include <memory>
+#include <numeric>
 #include <string>
 #include <vector>
 
 #include "../../plugins/planners/rrt_nbv/rrt_explorer.h"
 #include "bench_timing.h"
+#include "benchmark_episode.h"
 #include "benchmark_map.h"
 #include "map/grid_view_gain.h"
 #include "map/map_collision.h"
@@ -33,8 +43,7 @@ namespace {
 
 using namespace bench_map;  // NOLINT: the shared map fixture
 
-constexpr double kRunGainRange = 15.0;  // scenes/shipyard/run.yaml
-constexpr double kRunExtension = 3.0;
+const double kRunGainRange = bench_episode::runSettings().gain_range;  // scenes/shipyard/run.yaml
 
 using bench_timing::threadCpuSeconds;
 
@@ -79,17 +88,11 @@ struct PlanTimes {
   GridViewGainStats work{};  // per gain call, over all plans
 };
 
-double median(std::vector<double> v) {
-  std::sort(v.begin(), v.end());
-  return v.empty() ? 0.0 : v[v.size() / 2];
-}
+using bench_episode::median;
 
 rrt::Settings runSettings(double gain_range) {
-  rrt::Settings settings;
-  settings.initial_iterations = 30;
+  rrt::Settings settings = bench_episode::runSettings();
   settings.gain_range = gain_range;
-  settings.extension_range = kRunExtension;
-  settings.uav_radius = 0.6;
   settings.orientation = rrt::Orientation::kGreedyQuantized;
   return settings;
 }
@@ -174,19 +177,56 @@ void BM_plan_grid(benchmark::State& state) {
 }
 BENCHMARK(BM_plan_grid)->Unit(benchmark::kMillisecond);
 
+void printWork(const GridViewGainStats& w) {
+  if (w.cells)
+    std::printf(
+        "  per gain call: %zu voxels in range, %zu in view, %zu exact rays, %zu counted, %zu "
+        "newly valued, %zu bricks read; visibility pass %zu voxels, %zu with a share of free "
+        "paths\n",
+        w.cells, w.in_view, w.rays, w.visible, w.valued, w.bricks_filled, w.pass, w.shares);
+}
+
 void print(const char* what, double range, const PlanTimes& t) {
   std::printf(
       "rrt_nbv plan, %s, gain range %.0f m: median %.2f ms (view gain %.2f ms in %.0f calls, "
       "collision %.2f ms, sampling and tree %.2f ms), %.0f nodes\n",
       what, range, t.total, t.gain, t.gain_calls, t.collision,
       std::max(0.0, t.total - t.gain - t.collision), t.nodes);
-  if (t.work.cells)
-    std::printf(
-        "  per gain call: %zu voxels in range, %zu in view, %zu exact rays, %zu counted, %zu "
-        "newly valued, %zu bricks read; visibility pass %zu voxels, %zu with a share of free "
-        "paths\n",
-        t.work.cells, t.work.in_view, t.work.rays, t.work.visible, t.work.valued,
-        t.work.bricks_filled, t.work.pass, t.work.shares);
+  printWork(t.work);
+}
+
+struct LoopMode {
+  const char* name;
+  rrt::Orientation orientation;
+  bench_episode::Gain gain;
+};
+
+// Planning per iteration in an episode: iterations [warm, warm + timed) of one episode per mode.
+bench_episode::Phases loopPlans(const LoopMode& mode, int warm, int timed, bool reference) {
+  bench_episode::Config c;
+  c.iterations = warm + timed;
+  c.record_from = warm;
+  c.planner.orientation = mode.orientation;
+  c.gain = mode.gain;
+  if (reference) {
+    c.later = bench_episode::Evaluator::kReference;
+    c.switch_at = warm;
+  }
+  return bench_episode::runEpisode(setup().scene_path, c);
+}
+
+void printLoop(const char* what, const bench_episode::Phases& p, int warm) {
+  const std::size_t calls = std::max<std::size_t>(
+      1, std::size_t(std::accumulate(p.gain_calls.begin(), p.gain_calls.end(), 0.0)));
+  std::printf(
+      "rrt_nbv plan in an episode, %s, iterations %d-%zu: median %.2f ms CPU (wall %.2f ms), %.0f "
+      "nodes, %.0f gain calls, %d referee collisions in the episode\n",
+      what, warm, warm + p.plan.size() - 1, bench_episode::median(p.plan_cpu),
+      bench_episode::median(p.plan), bench_episode::median(p.nodes),
+      bench_episode::median(p.gain_calls), p.collisions);
+  const GridViewGainStats& w = p.work;
+  printWork({w.cells / calls, w.in_view / calls, w.rays / calls, w.visible / calls,
+             w.valued / calls, w.bricks_filled / calls, w.pass / calls, w.shares / calls});
 }
 
 }  // namespace
@@ -216,7 +256,26 @@ int main(int argc, char** argv) {
   nbv::print("grid with exact rays", 8.0, grid8[1]);
   std::printf("ratio plan_grid_vs_grid_rays %.2f\n", grid[1].total / grid[0].total);
   std::printf("ratio plan_grid_vs_grid_rays_8m %.2f\n", grid8[1].total / grid8[0].total);
+  const int warm = quick ? 40 : 80, timed = quick ? 20 : 40;
+  using G = nbv::bench_episode::Gain;
+  using O = nbv::rrt::Orientation;
+  const nbv::LoopMode modes[] = {
+      {"uniform yaw, bircher (run.yaml)", O::kUniform, G::kBircher},
+      {"uniform yaw, semantic vessel_bias", O::kUniform, G::kSemanticVesselBias},
+      {"greedy_quantized 8 yaws, semantic vessel_bias", O::kGreedyQuantized,
+       G::kSemanticVesselBias}};
+  double run_default = 0.0;
+  for (const nbv::LoopMode& mode : modes) {
+    const nbv::bench_episode::Phases p = nbv::loopPlans(mode, warm, timed, false);
+    nbv::printLoop(mode.name, p, warm);
+    if (&mode == &modes[0]) run_default = nbv::bench_episode::median(p.plan_cpu);
+  }
   if (!with_reference) return 0;
+  const nbv::bench_episode::Phases loop_ref =
+      nbv::loopPlans(modes[0], warm, quick ? 3 : 6, true);
+  nbv::printLoop("uniform yaw, bircher (run.yaml), reference evaluator", loop_ref, warm);
+  std::printf("ratio plan_loop_vs_reference %.2f\n",
+              nbv::bench_episode::median(loop_ref.plan_cpu) / run_default);
   const nbv::PlanTimes ref =
       nbv::planTimes({nbv::referenceView()}, nbv::kRunGainRange, quick ? 3 : 5)[0];
   nbv::print("reference", nbv::kRunGainRange, ref);

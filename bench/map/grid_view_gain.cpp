@@ -60,6 +60,8 @@ int brickColumn(int x, int y) {
 struct Brick {
   std::array<std::uint8_t, kBrickSide * kBrickSide> occupied;  // per column, bit z & 7
   std::array<float, kBrickVoxels> value;                       // NaN until valued
+  // Per column, bit z & 7: the value is not known to be 0 (not valued yet, or non-zero).
+  std::array<std::uint8_t, kBrickSide * kBrickSide> worth;
   std::uint64_t filled = 0;   // map revision it was read at
   std::uint64_t checked = 0;  // BrickCache::epoch it was last checked against the map in
 };
@@ -173,15 +175,18 @@ struct GridViewGain::Scratch {
   std::vector<std::uint64_t> gate;    // per azimuth bin, the views that may see it
   std::vector<std::uint64_t> inside;  // of them, those whose side planes it lies well inside
   std::vector<float> own_fraction;
-  std::vector<Word> own_any, own_all, neutral_any, neutral_all, cand, cand_view;
+  // One column's words: candidates, those some yaw sees, and those whose value is not known to be 0.
+  std::vector<Word> own_any, own_all, neutral_any, neutral_all, cand, cand_view, worth;
   std::vector<double> prefix;        // one column's running sums
   std::vector<float*> column_slots;  // per brick along z: the column's values (z & 7 = 0) in it
+  std::vector<Brick*> column_bricks;  // and the brick (null: not cached)
   std::vector<float> neutral_fraction;
   // Voxels visible but not valued yet.
   struct Pending {
     std::size_t cell;
     VoxelKey key;
     float* slot;   // its value's place in the brick cache, or null
+    Brick* brick;  // the brick of `slot`
     float weight;  // what its value counts with
   };
   std::vector<Pending> pending;
@@ -297,6 +302,7 @@ void GridViewGain::collect(const Vec3& position, std::span<const double> yaws,
           brick.occupied[std::size_t(v & 63)] |= std::uint8_t(1u << (v >> 6));
       }
       brick.value.fill(std::numeric_limits<float>::quiet_NaN());
+      brick.worth.fill(0xFF);
       if (fresh) {
         index = std::int32_t(cache.pool_used++);
         cache.used.push_back(slot);
@@ -428,6 +434,7 @@ void GridViewGain::collect(const Vec3& position, std::span<const double> yaws,
   s.own_all.assign(std::size_t(words), 0);
   s.cand.assign(std::size_t(words), 0);
   s.cand_view.assign(std::size_t(words), 0);
+  s.worth.assign(std::size_t(words), 0);
   s.neutral_any.assign(std::size_t(words), 0);
   s.neutral_all.assign(std::size_t(words), ~Word(0));
 
@@ -605,6 +612,7 @@ void GridViewGain::collect(const Vec3& position, std::span<const double> yaws,
   const int brick_z0 = s.lo.k[2] >> kBrickShift;
   const std::size_t n_bz = std::size_t((hi.k[2] >> kBrickShift) - brick_z0 + 1);
   s.column_slots.assign(n_bz, nullptr);
+  s.column_bricks.assign(n_bz, nullptr);
   // The bricks of the last column's footprint (8 x 8 columns), per brick along z, once looked up.
   std::vector<Brick*> footprint_brick(n_bz, nullptr);
   std::vector<std::uint8_t> footprint_has(n_bz, 0);
@@ -617,6 +625,7 @@ void GridViewGain::collect(const Vec3& position, std::span<const double> yaws,
   Word* own_all = s.own_all.data();
   Word* cand = s.cand.data();
   Word* cand_view = s.cand_view.data();
+  Word* worth = s.worth.data();
   float* own_f = s.own_fraction.data();
   const int w_o = oz >> 6;
 
@@ -655,6 +664,7 @@ void GridViewGain::collect(const Vec3& position, std::span<const double> yaws,
       }
       Word* occ = s.occ_mask.data() + col * std::size_t(words);
       std::fill(occ, occ + words, Word(0));
+      std::fill(worth, worth + words, Word(0));
       for (int z = zl; z <= zh;) {
         const int kz = s.lo.k[2] + z;
         const int off = kz & (kBrickSide - 1);
@@ -666,9 +676,11 @@ void GridViewGain::collect(const Vec3& position, std::span<const double> yaws,
         }
         Brick* b = footprint_brick[bz];
         float*& slots = s.column_slots[bz];
-        unsigned bits = 0;
+        s.column_bricks[bz] = b;
+        unsigned bits = 0, worth_bits = 0xFFu;
         if (b) {
           bits = unsigned(b->occupied[std::size_t(brick_column)]) >> off;
+          worth_bits = unsigned(b->worth[std::size_t(brick_column)]) >> off;
           slots = b->value.data() + (brick_column << kBrickShift);
         } else {
           for (int r = 0; r < run; ++r)
@@ -677,9 +689,14 @@ void GridViewGain::collect(const Vec3& position, std::span<const double> yaws,
                     << r;
           slots = nullptr;
         }
-        const Word w = Word(bits & ((1u << run) - 1u));
+        const unsigned run_mask = (1u << run) - 1u;
+        const Word w = Word(bits & run_mask), v = Word(worth_bits & run_mask);
         occ[z >> 6] |= w << (z & 63);
-        if ((z & 63) + run > 64) occ[(z >> 6) + 1] |= w >> (64 - (z & 63));
+        worth[z >> 6] |= v << (z & 63);
+        if ((z & 63) + run > 64) {
+          occ[(z >> 6) + 1] |= w >> (64 - (z & 63));
+          worth[(z >> 6) + 1] |= v >> (64 - (z & 63));
+        }
         z += run;
       }
 
@@ -803,10 +820,15 @@ void GridViewGain::collect(const Vec3& position, std::span<const double> yaws,
       while (ch >= cl && !(rxy + rz[ch] * rz[ch] <= reach2 && zc[ch] <= workspace_.max[2])) --ch;
       if (cl > ch) continue;
       const bool soft = rxy >= soft_from2;
+      Word worth_any = 0;
       for (int w = 0; w < words; ++w) {
         cand[w] = rangeWord(cl, ch, w) & ws_z[std::size_t(w)];
         st.cells += std::size_t(std::popcount(cand[w]));
+        // A candidate whose cached value is 0 adds nothing whether it is visible or not.
+        if (skip_zero) cand[w] &= worth[w];
+        worth_any |= cand[w];
       }
+      if (!worth_any) continue;
 
       // Per view, the interval of candidates in its frustum.
       const double cxw = abs_centre[0][std::size_t(x)], cyw = abs_centre[1][std::size_t(y)];
@@ -945,7 +967,9 @@ void GridViewGain::collect(const Vec3& position, std::span<const double> yaws,
           s.pending.push_back(
               {base + std::size_t(z),
                VoxelKey{{std::uint16_t(kx), std::uint16_t(ky), std::uint16_t(s.lo.k[2] + z)}},
-               slot, weight});
+               slot,
+               s.column_bricks[std::size_t(((s.lo.k[2] + z) >> kBrickShift) - brick_z0)],
+               weight});
       };
       for (int w = 0; w < words; ++w) {
         Word m = cand_view[w] & cand[w];
@@ -1001,7 +1025,13 @@ void GridViewGain::valuePending(Scratch& s) const {
   for (std::size_t j = 0; j < n_p; ++j) {
     const Scratch::Pending& p = s.pending[j];
     s.vis_value[p.cell] = s.out[j] * p.weight;
-    if (p.slot) *p.slot = s.out[j];
+    if (p.slot) {
+      *p.slot = s.out[j];
+      if (s.out[j] == 0.0f) {  // known to add nothing from now on
+        const std::ptrdiff_t at = p.slot - p.brick->value.data();
+        p.brick->worth[std::size_t(at >> kBrickShift)] &= std::uint8_t(~(1u << (at & 7)));
+      }
+    }
   }
   stats().valued += n_p;
 }

@@ -25,7 +25,11 @@
 // tilted cameras get the exact test per voxel. The gain of a yaw is then the sum, per column, of
 // the visible voxels' values over the union of its cameras' intervals. Occupancy and per-voxel
 // gains are cached in 8^3 bricks (one per map block): the nodes of one planning step share most
-// voxels, and a brick is kept across map revisions until a scan changes its block.
+// voxels, and a brick is kept across map revisions until a scan changes its block. A brick also
+// keeps a bit per voxel saying whether its cached value is 0 (under Bircher's gain every known
+// voxel): such voxels add nothing, so gain evaluation drops them from the candidates on bits, and
+// a column with no other candidate skips the frustum and the counting (its visibility is still
+// decided, for the voxels behind it).
 //
 // Approximations: lines start at the body position rather than at each camera (the rig's cameras
 // sit centimetres from it). Voxels whose path fraction f is at or below 0.2 count as hidden, at or
@@ -81,7 +85,8 @@ struct GridVisibility {
 // Counters of the last evaluate() on this thread, for benchmarks and tests.
 struct GridViewGainStats {
   std::size_t cells = 0;    // voxels in range and workspace
-  std::size_t in_view = 0;  // of them, inside some yaw's frustum
+  std::size_t in_view = 0;  // of them, inside some yaw's frustum (evaluate(): of those whose
+                            // cached value is not known to be 0)
   std::size_t rays = 0;     // exact rays cast
   std::size_t visible = 0;  // voxels counted for some yaw
   std::size_t valued = 0;   // gain values computed (not cached)

@@ -29,6 +29,7 @@ gain:
   type: bircher
 planner:
   type: rrt_nbv
+  initial_iterations: 30  # tree nodes before the best branch is taken (the plugin's default is 15)
   gain_range: 15.0      # m, the ZED mini's depth range (the ZED 2 reaches 20 m)
   extension_range: 3.0  # m, longest tree edge: corridors beside the hull are 3-6 m wide
   uav_radius: 0.6       # m, map collision sphere, above the referee's 0.5 m

@@ -317,6 +317,36 @@ TEST_F(GridGainTest, CachedValuesFollowTheMapRevision) {
 // The cache keeps the bricks of blocks no scan changed since they were read: after a scan far
 // away nothing is read again, after one in view only the changed blocks are; the gains are a
 // fresh evaluator's either way.
+// Once valued, voxels worth 0 (every known voxel under Bircher's gain) leave the candidates: the
+// second call at a pose looks at fewer voxels and gives bit-identical gains, equal to the
+// reference's; under the entropy gain no voxel is worth 0, so nothing is dropped.
+TEST_F(GridGainTest, VoxelsKnownToBeWorthNothingAreSkippedWithTheSameGains) {
+  buildScene();
+  const Rig rig = rig4(0.0);
+  const std::vector<double> yaws = yawSet(8);
+  const GridViewGain entropy(map_, rig, entropy_, workspace(), 0.0, kExact);
+  const ReferenceViewGain reference(map_, rig, bircher_, workspace());
+  std::vector<double> first(yaws.size()), second(yaws.size()), ref(yaws.size());
+  for (const Vec3& p : positions()) {
+    const GridViewGain fresh(map_, rig, bircher_, workspace(), 0.0, kExact);
+    fresh.evaluate(p, yaws, first, {});
+    const std::size_t looked_at_first = GridViewGain::lastStats().in_view;
+    fresh.evaluate(p, yaws, second, {});
+    const std::size_t looked_at_again = GridViewGain::lastStats().in_view;
+    EXPECT_LT(looked_at_again, looked_at_first) << "position " << p.transpose();
+    EXPECT_EQ(second, first) << "position " << p.transpose();
+    reference.evaluate(p, yaws, ref, {});
+    for (std::size_t i = 0; i < yaws.size(); ++i)
+      EXPECT_EQ(second[i], ref[i]) << "position " << p.transpose();  // Bircher: integer sums
+
+    entropy.evaluate(p, yaws, first, {});
+    const std::size_t entropy_first = GridViewGain::lastStats().in_view;
+    entropy.evaluate(p, yaws, second, {});
+    EXPECT_EQ(GridViewGain::lastStats().in_view, entropy_first);
+    EXPECT_EQ(second, first);
+  }
+}
+
 TEST_F(GridGainTest, BricksOfUnchangedBlocksAreKeptAcrossRevisions) {
   buildScene();
   const Rig rig = rig4(0.0);
