@@ -53,6 +53,9 @@ struct Config {
   Evaluator later = Evaluator::kGrid;
   int switch_at = -1;  // iteration from which `later` plans; < 0: never
   int record_from = 0;  // iterations before it are run but not recorded
+  // The planner's gain batches over the evaluator's worker threads, as in a run (true), or one
+  // viewpoint after the other on the planning thread (false: planning on one core).
+  bool threaded_batches = true;
 };
 
 struct Phases {
@@ -73,9 +76,11 @@ using Clock = std::chrono::steady_clock;
 inline double msSince(Clock::time_point t0) {
   return std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
 }
-// Passes calls to the evaluator of the moment, counting them.
+// Passes calls to the evaluator of the moment, counting them (the grid's work counters only for
+// viewpoints evaluated on this thread).
 struct SwitchedViewGain : ViewGain {
   const ViewGain* target = nullptr;
+  bool threaded_batches = true;
   mutable int calls = 0;
   mutable GridViewGainStats work{};
   void evaluate(const Vec3& p, std::span<const double> yaws, std::span<double> gains,
@@ -83,6 +88,11 @@ struct SwitchedViewGain : ViewGain {
     target->evaluate(p, yaws, gains, o);
     ++calls;
     if (dynamic_cast<const GridViewGain*>(target)) work += GridViewGain::lastStats();
+  }
+  void evaluateBatch(std::span<const ViewQuery> q, const ViewGainOptions& o) const override {
+    if (!threaded_batches) return ViewGain::evaluateBatch(q, o);  // this->evaluate, in turn
+    target->evaluateBatch(q, o);
+    calls += int(q.size());
   }
 };
 }  // namespace detail
@@ -128,6 +138,7 @@ inline Phases runEpisode(const std::string& scene_path, const Config& cfg) {
     later = std::make_unique<ReferenceViewGain>(map, rig, *gain, scene.workspace);
   detail::SwitchedViewGain view;
   view.target = &grid;
+  view.threaded_batches = cfg.threaded_batches;
   services.view_gain = &view;
   services.seed = deriveSeed(1, "planner");
   rrt::Explorer planner(cfg.planner, services);

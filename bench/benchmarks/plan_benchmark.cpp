@@ -14,7 +14,9 @@
 // at least 30 nodes, gain range 15 m): from the start pose, `warm` iterations run, then the next
 // ones timed (CPU time of the planning thread), for uniform yaw with Bircher's gain (run.yaml's
 // defaults), uniform with the semantic gain (vessel_bias) and greedy_quantized over 8 yaws with the
-// semantic gain; and as the baseline, run.yaml's episode again with the reference evaluator from
+// semantic gain, every gain evaluated on the planning thread (one core); run.yaml's defaults once
+// more with the planner's gain batches over the evaluator's threads, as in a run; and as the
+// baseline, run.yaml's episode again with the reference evaluator from
 // iteration `warm` on (the same states up to there):
 //   ratio plan_loop_vs_reference <reference plan time / grid plan time, run.yaml's defaults>.
 // `--quick` (or NBV_BENCH_QUICK=1) plans fewer times; `--no-reference` skips the reference plans
@@ -28,6 +30,7 @@
 #include <memory>
 #include <numeric>
 #include <string>
+#include <thread>
 #include <vector>
 
 #include "../../plugins/planners/rrt_nbv/rrt_explorer.h"
@@ -202,8 +205,10 @@ struct LoopMode {
 };
 
 // Planning per iteration in an episode: iterations [warm, warm + timed) of one episode per mode.
-bench_episode::Phases loopPlans(const LoopMode& mode, int warm, int timed, bool reference) {
+bench_episode::Phases loopPlans(const LoopMode& mode, int warm, int timed, bool reference,
+                                bool threaded = false) {
   bench_episode::Config c;
+  c.threaded_batches = threaded;
   c.iterations = warm + timed;
   c.record_from = warm;
   c.planner.orientation = mode.orientation;
@@ -270,6 +275,11 @@ int main(int argc, char** argv) {
     nbv::printLoop(mode.name, p, warm);
     if (&mode == &modes[0]) run_default = nbv::bench_episode::median(p.plan_cpu);
   }
+  // As in a run: the first nodes' gains in one batch over the evaluator's threads (CPU time of the
+  // planning thread then misses the workers': wall time is the figure).
+  const std::string threaded = "uniform yaw, bircher (run.yaml), batches over the threads of " +
+                               std::to_string(std::thread::hardware_concurrency()) + " cores";
+  nbv::printLoop(threaded.c_str(), nbv::loopPlans(modes[0], warm, timed, false, true), warm);
   if (!with_reference) return 0;
   const nbv::bench_episode::Phases loop_ref =
       nbv::loopPlans(modes[0], warm, quick ? 3 : 6, true);

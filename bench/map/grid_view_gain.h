@@ -111,6 +111,10 @@ class GridViewGain : public ViewGain {
 
   void evaluate(const Vec3& position, std::span<const double> yaws, std::span<double> gains,
                 const ViewGainOptions& options) const override;
+  // The viewpoints over TBB's worker threads (each thread has its own scratch and brick cache;
+  // the gains are the same as evaluate() one by one, whatever the thread count).
+  void evaluateBatch(std::span<const ViewQuery> queries,
+                     const ViewGainOptions& options) const override;
 
   // The visible voxels' keys at (position, yaw), in key order (with soft weights, those counted
   // with a weight below 1 too).

@@ -139,6 +139,14 @@ struct ViewGainOptions {
   double max_range = 0.0;  // metres; 0 = each camera's own max range
 };
 
+// One viewpoint of a batch: the rig's gain at `position` for each yaw in `yaws`, written to
+// `gains` (the same length).
+struct ViewQuery {
+  Vec3 position;
+  std::span<const double> yaws;
+  std::span<double> gains;
+};
+
 // The gain of a viewpoint: the configured gain function summed over the voxels the rig would
 // see from there (rays stop at occupied voxels, honour field of view and range).
 class NBV_SDK_API ViewGain {
@@ -147,6 +155,13 @@ class NBV_SDK_API ViewGain {
   // Gain of the rig at `position` for each yaw in `yaws`; `gains` has the same length.
   virtual void evaluate(const Vec3& position, std::span<const double> yaws,
                         std::span<double> gains, const ViewGainOptions& options) const = 0;
+  // The gains of many viewpoints at once: exactly what evaluate() gives for each of them. This
+  // default evaluates them in order on the calling thread; the bench's evaluator spreads them over
+  // its worker threads (the numbers do not depend on how).
+  virtual void evaluateBatch(std::span<const ViewQuery> queries,
+                             const ViewGainOptions& options) const {
+    for (const ViewQuery& q : queries) evaluate(q.position, q.yaws, q.gains, options);
+  }
 };
 
 struct Services {

@@ -7,6 +7,7 @@
 #include <algorithm>
 #include <cmath>
 #include <numbers>
+#include <span>
 #include <stdexcept>
 #include <thread>
 #include <vector>
@@ -475,6 +476,71 @@ TEST_F(GridGainTest, PlannerTreeIsFixedBySeedWithColdOrWarmCache) {
   const GridViewGain fresh(map_, rig, entropy_, workspace());
   EXPECT_EQ(plan(fresh, 5), cold);
   EXPECT_NE(plan(view, 6), cold);
+}
+
+// The planner values its first initial_iterations nodes in one batch, which the grid spreads over
+// TBB's threads: two plans in a row (the second re-inserts the remembered branch) give the same
+// trees, values and paths as valuing every node one by one on the calling thread.
+TEST_F(GridGainTest, PlannerTreeIsTheSameWithBatchedOrOneByOneGains) {
+  buildScene();
+  const Rig rig = rig4(0.15);
+  const MapCollisionChecker collision(map_);
+  struct OneByOne : ViewGain {  // hides the batch: the SDK's default, in order on this thread
+    const ViewGain& inner;
+    explicit OneByOne(const ViewGain& v) : inner(v) {}
+    void evaluate(const Vec3& p, std::span<const double> yaws, std::span<double> gains,
+                  const ViewGainOptions& o) const override {
+      inner.evaluate(p, yaws, gains, o);
+    }
+  };
+  struct Counted : OneByOne {  // passes batches on, counting their viewpoints
+    mutable std::size_t batched = 0;
+    using OneByOne::OneByOne;
+    void evaluateBatch(std::span<const ViewQuery> q, const ViewGainOptions& o) const override {
+      batched += q.size();
+      inner.evaluateBatch(q, o);
+    }
+  };
+  for (const rrt::Orientation orientation :
+       {rrt::Orientation::kUniform, rrt::Orientation::kGreedyQuantized}) {
+    rrt::Settings settings;
+    settings.initial_iterations = 20;
+    settings.gain_range = 3.0;
+    settings.extension_range = 1.0;
+    settings.uav_radius = 0.3;
+    settings.orientation = orientation;
+    const auto plans = [&](const ViewGain& view) {
+      Services services;
+      services.collision = &collision;
+      services.view_gain = &view;
+      services.workspace = workspace();
+      services.seed = 9;
+      rrt::Explorer explorer(settings, services);
+      std::vector<double> out;
+      PlanRequest request;
+      request.current.position = Vec3(0.05, 0.02, 0.03);
+      for (int step = 0; step < 2; ++step) {
+        const PlanResult r = explorer.plan(request);
+        EXPECT_EQ(r.status, PlanStatus::kOk);
+        for (std::size_t i = 1; i < explorer.tree().size(); ++i) {
+          const rrt::Node& n = explorer.tree().node(int(i));
+          out.insert(out.end(), {n.pose.position.x(), n.pose.position.y(), n.pose.position.z(),
+                                 n.pose.yaw, n.gain, n.value});
+        }
+        out.push_back(explorer.tree().best());
+        if (!r.path.empty()) request.current = r.path.front();
+      }
+      return out;
+    };
+    const GridViewGain grid(map_, rig, entropy_, workspace());
+    const Counted batched(grid);
+    const std::vector<double> with_batches = plans(batched);
+    EXPECT_GE(batched.batched, 2u * 20u);
+    ASSERT_GE(with_batches.size(), 2u * 20u * 6u);
+    const GridViewGain fresh(map_, rig, entropy_, workspace());
+    const OneByOne one_by_one(fresh);
+    EXPECT_EQ(plans(one_by_one), with_batches);
+  }
 }
 
 TEST_F(GridGainTest, BadSettingsAreRejected) {

@@ -2,7 +2,11 @@
 // collision checker and a view gain given as functions of position, so every outcome is known.
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <cmath>
 #include <functional>
+#include <numbers>
+#include <span>
 #include <vector>
 
 #include "plugins/planners/rrt_nbv/rrt_explorer.h"
@@ -202,6 +206,72 @@ TEST_F(RrtExplorerTest, SameSeedSameTree) {
   EXPECT_EQ(ra.path.front().yaw, rb.path.front().yaw);
   EXPECT_EQ(ra.gain, rb.gain);
   EXPECT_NE(ra.path.front().position, rc.path.front().position);
+}
+
+// A view gain that depends on position and heading, worth something only beyond x = 20, so the
+// first 15 nodes (valued in one batch) rarely suffice and later nodes are valued one by one.
+class HeadingGain : public ViewGain {
+ public:
+  static double at(const Vec3& p, double yaw) {
+    return std::max(0.0, p.x() - 20.0) * (1.5 + std::cos(yaw - 0.3 * p.y()));
+  }
+  mutable std::size_t batched = 0, single = 0;
+  void evaluate(const Vec3& p, std::span<const double> yaws, std::span<double> gains,
+                const ViewGainOptions&) const override {
+    ++single;
+    for (std::size_t i = 0; i < yaws.size(); ++i) gains[i] = at(p, yaws[i]);
+  }
+  void evaluateBatch(std::span<const ViewQuery> q, const ViewGainOptions& o) const override {
+    batched += q.size();
+    for (std::size_t i = q.size(); i-- > 0;)  // in reverse: the order must not matter
+      for (std::size_t k = 0; k < q[i].yaws.size(); ++k) q[i].gains[k] = at(q[i].position, q[i].yaws[k]);
+    (void)o;
+  }
+};
+
+// Whether a node's view was valued in the batch or on its own, it carries the gain of its own
+// view (greedy: the best heading of the set, the first among equals) and eq. 11's value from its
+// parent, and the best node is the first with the highest value; over three plans in a row (the
+// remembered branch re-inserted), both orientations.
+TEST_F(RrtExplorerTest, BatchedAndSingleNodesCarryTheirOwnViewAndValue) {
+  for (const Orientation orientation : {Orientation::kUniform, Orientation::kGreedyQuantized}) {
+    HeadingGain heading;
+    Settings settings = settings_;
+    settings.orientation = orientation;
+    Services s = services(3);
+    s.view_gain = &heading;
+    Explorer explorer(settings, s);
+    PlanRequest request = request_;
+    for (int step = 0; step < 3; ++step) {
+      const PlanResult r = explorer.plan(request);
+      ASSERT_EQ(r.status, PlanStatus::kOk);
+      const Tree& tree = explorer.tree();
+      int best = 0;
+      for (std::size_t i = 1; i < tree.size(); ++i) {
+        const Node& n = tree.node(int(i));
+        double gain = HeadingGain::at(n.pose.position, n.pose.yaw);
+        if (orientation == Orientation::kGreedyQuantized) {
+          double top = -1.0, top_yaw = 0.0;
+          for (int k = 0; k < settings.yaw_count; ++k) {
+            const double yaw = -std::numbers::pi + 2.0 * std::numbers::pi * k / settings.yaw_count;
+            if (HeadingGain::at(n.pose.position, yaw) > top)
+              top = HeadingGain::at(n.pose.position, yaw), top_yaw = yaw;
+          }
+          EXPECT_EQ(n.pose.yaw, top_yaw) << "node " << i;
+          gain = top;
+        }
+        EXPECT_EQ(n.gain, gain) << "node " << i;
+        EXPECT_EQ(n.value, nodeValue(tree.node(n.parent).value, n.gain, settings.lambda,
+                                     n.path_length))
+            << "node " << i;
+        if (n.value > tree.node(best).value) best = int(i);
+      }
+      EXPECT_EQ(tree.best(), best);
+      request.current = r.path.front();
+    }
+    EXPECT_GE(heading.batched, 3u * std::size_t(settings.initial_iterations));
+    EXPECT_GT(heading.single, 0u) << "no node was valued on its own: the test lost its point";
+  }
 }
 
 TEST_F(RrtExplorerTest, MissingServicesAreAnError) {

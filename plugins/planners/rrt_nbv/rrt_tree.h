@@ -64,6 +64,26 @@ class Tree {
     return index;
   }
 
+  // Sets node i's view gain and heading after the fact (gains evaluated in a batch); values are
+  // stale until revalue().
+  void setView(int i, double gain, double yaw) {
+    Node& n = nodes_.at(std::size_t(i));
+    n.gain = gain;
+    n.pose.yaw = yaw;
+  }
+
+  // Recomputes every value from the gains, in index order (a parent precedes its children), and
+  // the best node: the same values and best as adding the nodes one by one with their gains.
+  void revalue(double lambda, DiscountCost discount = DiscountCost::kPathLength) {
+    best_ = 0;
+    for (std::size_t i = 1; i < nodes_.size(); ++i) {
+      Node& n = nodes_[i];
+      const double cost = discount == DiscountCost::kPathLength ? n.path_length : n.edge_length;
+      n.value = nodeValue(nodes_[std::size_t(n.parent)].value, n.gain, lambda, cost);
+      if (n.value > nodes_[std::size_t(best_)].value) best_ = int(i);
+    }
+  }
+
   // Index of the node nearest to p (Euclidean); the lowest index among equals.
   int nearest(const Vec3& p) const {
     int best = 0;
