@@ -896,10 +896,15 @@ void GridViewGain::collect(const Vec3& position, std::span<const double> yaws,
           return;
         }
         // First and last candidate with lo_w < wz <= hi_w, boundary centres by the exact test.
-        int a = std::clamp(int(std::ceil((lo_w + v.oz - zc[0]) * inv_res)) - 1, cl, ch + 1);
+        // The loops settle a and b from any start (their tests are monotone in z), so the start
+        // is a truncated estimate: no floor or ceil.
+        auto near = [&](double w) {
+          return int(std::clamp((w + v.oz - zc[0]) * inv_res, -2.0, double(s.nz) + 1.0));
+        };
+        int a = std::clamp(near(lo_w), cl, ch + 1);
         while (a <= ch && zc[a] - v.oz <= lo_w - kBoundEps) ++a;
         while (a > cl && zc[a - 1] - v.oz > lo_w - kBoundEps) --a;
-        int b = std::clamp(int(std::floor((hi_w + v.oz - zc[0]) * inv_res)) + 1, cl - 1, ch);
+        int b = std::clamp(near(hi_w), cl - 1, ch);
         while (b >= cl && zc[b] - v.oz > hi_w + kBoundEps) --b;
         while (b < ch && zc[b + 1] - v.oz <= hi_w + kBoundEps) ++b;
         while (a <= b && zc[a] - v.oz <= lo_w + kBoundEps && !exactAt(v, a)) ++a;
