@@ -77,21 +77,14 @@ class Explorer {
     pending_.clear();
     for (const Pose& pose : memory)
       if (extend(pose.position, pose.yaw, /*defer=*/true)) ++reinserted_;
-    while (added() < settings_.initial_iterations && attempts_ < settings_.max_attempts) {
-      ++attempts_;
-      const Vec3 target = sampleUniform(rng_, sampling_box_);
-      const double yaw = rng_.uniform(-std::numbers::pi, std::numbers::pi);
-      extend(target, yaw, /*defer=*/true);
-    }
+    while (added() < settings_.initial_iterations && attempts_ < settings_.max_attempts)
+      sampleAndExtend(/*defer=*/true);
     valuePending();
 
     while (!(added() >= settings_.initial_iterations && hasGain())) {
       if (added() >= settings_.cutoff_iterations) break;
       if (attempts_ >= settings_.max_attempts) break;
-      ++attempts_;
-      const Vec3 target = sampleUniform(rng_, sampling_box_);
-      const double yaw = rng_.uniform(-std::numbers::pi, std::numbers::pi);
-      extend(target, yaw);
+      sampleAndExtend(/*defer=*/false);
     }
 
     PlanResult result;
@@ -134,6 +127,15 @@ class Explorer {
  private:
   int added() const { return int(tree_.size()) - 1; }
   bool hasGain() const { return tree_.node(tree_.best()).value > settings_.zero_gain; }
+
+  // One sample: a position uniform in the sampling box and a uniform heading (drawn in the
+  // greedy mode too, so both modes see the same positions), and the tree grown toward it.
+  void sampleAndExtend(bool defer) {
+    ++attempts_;
+    const Vec3 target = sampleUniform(rng_, sampling_box_);
+    const double yaw = rng_.uniform(-std::numbers::pi, std::numbers::pi);
+    extend(target, yaw, defer);
+  }
 
   // The heading of a quantized set with the highest gain (the first among equals).
   static std::size_t bestYaw(std::span<const double> gains) {
