@@ -11,8 +11,6 @@
 #include <stdexcept>
 #include <string>
 
-#include <tbb/blocked_range.h>
-#include <tbb/parallel_for.h>
 
 #include "map/gain_batch.h"
 #include "map/voxel_blocks.h"
@@ -1071,15 +1069,6 @@ void GridViewGain::evaluate(const Vec3& position, std::span<const double> yaws,
       }
     }
   }
-}
-
-void GridViewGain::evaluateBatch(std::span<const ViewQuery> queries,
-                                 const ViewGainOptions& options) const {
-  tbb::parallel_for(tbb::blocked_range<std::size_t>(0, queries.size(), 1),
-                    [&](const tbb::blocked_range<std::size_t>& r) {
-                      for (std::size_t i = r.begin(); i != r.end(); ++i)
-                        evaluate(queries[i].position, queries[i].yaws, queries[i].gains, options);
-                    });
 }
 
 void GridViewGain::visibleVoxels(const Vec3& position, double yaw, const ViewGainOptions& options,

@@ -52,6 +52,7 @@
 #include <span>
 #include <vector>
 
+#include "map/parallel_batch.h"
 #include "map/semantic_map.h"
 
 namespace nbv {
@@ -114,7 +115,9 @@ class GridViewGain : public ViewGain {
   // The viewpoints over TBB's worker threads (each thread has its own scratch and brick cache;
   // the gains are the same as evaluate() one by one, whatever the thread count).
   void evaluateBatch(std::span<const ViewQuery> queries,
-                     const ViewGainOptions& options) const override;
+                     const ViewGainOptions& options) const override {
+    evaluateInParallel(*this, queries, options);
+  }
 
   // The visible voxels' keys at (position, yaw), in key order (with soft weights, those counted
   // with a weight below 1 too).

@@ -6,6 +6,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <initializer_list>
 #include <numbers>
 #include <span>
 #include <stdexcept>
@@ -14,6 +15,8 @@
 
 #include "gain_map_fixture.h"
 #include "map/grid_view_gain.h"
+#include "map/panorama_view_gain.h"
+#include "map/view_gain.h"
 #include "map/map_collision.h"
 #include "map/reference_view_gain.h"
 #include "map/semantic_map.h"
@@ -540,6 +543,33 @@ TEST_F(GridGainTest, PlannerTreeIsTheSameWithBatchedOrOneByOneGains) {
     const GridViewGain fresh(map_, rig, entropy_, workspace());
     const OneByOne one_by_one(fresh);
     EXPECT_EQ(plans(one_by_one), with_batches);
+  }
+}
+
+// Every evaluator of the bench spreads a batch over TBB's threads: the gains are exactly those of
+// evaluate() one viewpoint after the other.
+TEST_F(GridGainTest, EveryEvaluatorsBatchGivesItsOneByOneGains) {
+  buildScene();
+  const Rig rig = rig4(0.15);
+  const std::vector<double> yaws = yawSet(8);
+  const GridViewGain grid(map_, rig, entropy_, workspace());
+  const ReferenceViewGain reference(map_, rig, entropy_, workspace());
+  const PanoramaViewGain panorama(map_, rig, entropy_, workspace());
+  const MapViewGain pixel_rays(map_, rig, entropy_, workspace());
+  std::vector<Vec3> points;
+  for (int i = 0; i < 24; ++i)
+    points.push_back(Vec3(-1.5 + 0.13 * i, 1.2 - 0.11 * i, -0.6 + 0.05 * i));
+  for (const ViewGain* view : std::initializer_list<const ViewGain*>{&grid, &reference, &panorama,
+                                                                    &pixel_rays}) {
+    std::vector<double> batched(points.size() * yaws.size()), single(batched.size());
+    std::vector<ViewQuery> queries;
+    for (std::size_t i = 0; i < points.size(); ++i)
+      queries.push_back({points[i], yaws, std::span<double>(&batched[i * yaws.size()], yaws.size())});
+    view->evaluateBatch(queries, {});
+    for (std::size_t i = 0; i < points.size(); ++i)
+      view->evaluate(points[i], yaws, std::span<double>(&single[i * yaws.size()], yaws.size()), {});
+    EXPECT_EQ(batched, single);
+    EXPECT_GT(*std::max_element(single.begin(), single.end()), 0.0);
   }
 }
 
