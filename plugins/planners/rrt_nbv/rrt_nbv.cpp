@@ -5,7 +5,8 @@
 // space blocks, except in a bubble around the UAV when its own surroundings are not known free),
 // yaw drawn uniformly (Bircher) or the best of a quantized set (the paper). A node's view is
 // valued by the host's view-gain service with the configured gain function, and the node by
-// eq. 11, Gain(n_k) = Gain(n_{k-1}) + G * exp(-lambda * cost). The tree grows until it has
+// eq. 11, Gain(n_k) = Gain(n_{k-1}) + G * exp(-lambda * cost); the first initial_iterations nodes'
+// views go to the service in one batch (ViewGain::evaluateBatch). The tree grows until it has
 // initial_iterations nodes and some value above zero_gain; the UAV flies
 // to the first node of the best branch and the rest of the branch is re-inserted into the next
 // tree. A tree of cutoff_iterations nodes without gain ends the exploration.
