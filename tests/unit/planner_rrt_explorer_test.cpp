@@ -215,17 +215,16 @@ class HeadingGain : public ViewGain {
   static double at(const Vec3& p, double yaw) {
     return std::max(0.0, p.x() - 20.0) * (1.5 + std::cos(yaw - 0.3 * p.y()));
   }
-  mutable std::size_t batched = 0, single = 0;
+  mutable std::size_t batched = 0, single = 0;  // viewpoints in batches; batches of one
   void evaluate(const Vec3& p, std::span<const double> yaws, std::span<double> gains,
                 const ViewGainOptions&) const override {
-    ++single;
     for (std::size_t i = 0; i < yaws.size(); ++i) gains[i] = at(p, yaws[i]);
   }
   void evaluateBatch(std::span<const ViewQuery> q, const ViewGainOptions& o) const override {
     batched += q.size();
+    single += q.size() == 1 ? 1 : 0;
     for (std::size_t i = q.size(); i-- > 0;)  // in reverse: the order must not matter
-      for (std::size_t k = 0; k < q[i].yaws.size(); ++k) q[i].gains[k] = at(q[i].position, q[i].yaws[k]);
-    (void)o;
+      evaluate(q[i].position, q[i].yaws, q[i].gains, o);
   }
 };
 

@@ -72,19 +72,20 @@ class Explorer {
     memory_.clear();
     // Until the tree has initial_iterations nodes, whether to sample on does not depend on any
     // gain: those nodes (the remembered branch, then samples) grow first and their views are valued
-    // in one batch, which the host may spread over threads. Tree, values and plan are the same as
-    // when each node is valued as it is added (the samples do not depend on gains).
+    // in one batch, which the host may spread over threads; later nodes are valued one at a time.
+    // Tree, values and plan are the same either way (the samples do not depend on gains).
     pending_.clear();
     for (const Pose& pose : memory)
-      if (extend(pose.position, pose.yaw, /*defer=*/true)) ++reinserted_;
+      if (extend(pose.position, pose.yaw)) ++reinserted_;
     while (added() < settings_.initial_iterations && attempts_ < settings_.max_attempts)
-      sampleAndExtend(/*defer=*/true);
+      sampleAndExtend();
     valuePending();
 
     while (!(added() >= settings_.initial_iterations && hasGain())) {
       if (added() >= settings_.cutoff_iterations) break;
       if (attempts_ >= settings_.max_attempts) break;
-      sampleAndExtend(/*defer=*/false);
+      sampleAndExtend();
+      valuePending();
     }
 
     PlanResult result;
@@ -130,11 +131,11 @@ class Explorer {
 
   // One sample: a position uniform in the sampling box and a uniform heading (drawn in the
   // greedy mode too, so both modes see the same positions), and the tree grown toward it.
-  void sampleAndExtend(bool defer) {
+  void sampleAndExtend() {
     ++attempts_;
     const Vec3 target = sampleUniform(rng_, sampling_box_);
     const double yaw = rng_.uniform(-std::numbers::pi, std::numbers::pi);
-    extend(target, yaw, defer);
+    extend(target, yaw);
   }
 
   // The heading of a quantized set with the highest gain (the first among equals).
@@ -145,66 +146,43 @@ class Explorer {
     return best;
   }
 
-  ViewGainOptions gainOptions() const {
-    ViewGainOptions options;
-    options.max_range = settings_.gain_range;
-    return options;
-  }
-
-  // Values the views of the nodes added with `defer` in one batch, then every node.
+  // Values the views of the nodes extend() grew since the last call, in one batch (greedy: the
+  // best heading of the quantized set, the paper's choice; uniform: the drawn one), in index order.
   void valuePending() {
     if (pending_.empty()) return;
     const bool greedy = settings_.orientation == Orientation::kGreedyQuantized;
     const std::size_t per = greedy ? yaw_set_.size() : 1;
-    batch_yaws_.resize(pending_.size());
     batch_gains_.assign(pending_.size() * per, 0.0);
     queries_.clear();
     for (std::size_t i = 0; i < pending_.size(); ++i) {
       const Node& n = tree_.node(pending_[i]);
-      batch_yaws_[i] = n.pose.yaw;
       const std::span<const double> yaws =
-          greedy ? std::span<const double>(yaw_set_) : std::span<const double>(&batch_yaws_[i], 1);
+          greedy ? std::span<const double>(yaw_set_) : std::span<const double>(&n.pose.yaw, 1);
       queries_.push_back({n.pose.position, yaws, std::span<double>(&batch_gains_[i * per], per)});
     }
-    services_.view_gain->evaluateBatch(queries_, gainOptions());
+    ViewGainOptions options;
+    options.max_range = settings_.gain_range;
+    services_.view_gain->evaluateBatch(queries_, options);
     for (std::size_t i = 0; i < pending_.size(); ++i) {
       const std::span<const double> gains(&batch_gains_[i * per], per);
       const std::size_t best = greedy ? bestYaw(gains) : 0;
-      tree_.setView(pending_[i], gains[best], greedy ? yaw_set_[best] : batch_yaws_[i]);
+      const double yaw = greedy ? yaw_set_[best] : tree_.node(pending_[i]).pose.yaw;
+      tree_.setView(pending_[i], gains[best], yaw, settings_.lambda, settings_.discount);
     }
-    tree_.revalue(settings_.lambda, settings_.discount);
     pending_.clear();
   }
 
   // Grows the tree toward `target` from its nearest node by at most extension_range; the new node
-  // must stay inside the workspace (shrunk by the UAV radius) and its edge be free on the map.
-  // `defer`: the view is valued later, by valuePending().
-  bool extend(const Vec3& target, double yaw, bool defer = false) {
+  // must stay inside the workspace (shrunk by the UAV radius) and its edge be free on the map. Its
+  // view is valued by the next valuePending().
+  bool extend(const Vec3& target, double yaw) {
     const int parent = tree_.nearest(target);
     const Vec3 from = tree_.node(parent).pose.position;
     const Vec3 to = steer(from, target, settings_.extension_range);
     if (!((to - from).norm() > 1e-9)) return false;
     if (!sampling_box_.contains(to)) return false;
     if (!services_.collision->segmentFree(from, to, collision_)) return false;
-    if (defer) {
-      pending_.push_back(tree_.add(parent, Pose{to, yaw}, 0.0, settings_.lambda,
-                                   settings_.discount));
-      return true;
-    }
-    double gain = 0.0;
-    const ViewGainOptions options = gainOptions();
-    if (settings_.orientation == Orientation::kGreedyQuantized) {
-      // The paper: the heading with the highest gain among the quantized set (first on ties).
-      yaw_gains_.assign(yaw_set_.size(), 0.0);
-      services_.view_gain->evaluate(to, yaw_set_, yaw_gains_, options);
-      const std::size_t best = bestYaw(yaw_gains_);
-      yaw = yaw_set_[best];
-      gain = yaw_gains_[best];
-    } else {
-      const double yaws[1] = {yaw};
-      services_.view_gain->evaluate(to, yaws, std::span<double>(&gain, 1), options);
-    }
-    tree_.add(parent, Pose{to, yaw}, gain, settings_.lambda, settings_.discount);
+    pending_.push_back(tree_.grow(parent, Pose{to, yaw}));
     return true;
   }
 
@@ -215,9 +193,8 @@ class Explorer {
   Tree tree_;
   std::vector<Pose> memory_;
   std::vector<double> yaw_set_;
-  std::vector<double> yaw_gains_;
-  std::vector<int> pending_;  // nodes whose views valuePending() values
-  std::vector<double> batch_yaws_, batch_gains_;
+  std::vector<int> pending_;  // nodes whose views valuePending() values, in index order
+  std::vector<double> batch_gains_;
   std::vector<ViewQuery> queries_;
   CollisionOptions collision_;
   bool bubble_ = false;

@@ -44,44 +44,38 @@ class Tree {
     best_ = 0;
   }
 
-  // Appends a child of `parent` at `pose` whose view is worth `gain`; returns its index.
-  int add(int parent, const Pose& pose, double gain, double lambda,
-          DiscountCost discount = DiscountCost::kPathLength) {
+  // Appends a child of `parent` at `pose` whose view is not valued yet; returns its index. Its
+  // value is set by setView(), which must come after its parent's.
+  int grow(int parent, const Pose& pose) {
     const Node& p = nodes_.at(std::size_t(parent));
     Node n;
     n.pose = pose;
     n.parent = parent;
     n.edge_length = (pose.position - p.pose.position).norm();
     n.path_length = p.path_length + n.edge_length;
-    n.gain = gain;
-    const double cost = discount == DiscountCost::kPathLength ? n.path_length : n.edge_length;
-    n.value = nodeValue(p.value, gain, lambda, cost);
     nodes_.push_back(n);
-    const int index = int(nodes_.size()) - 1;
-    // Strictly greater: among equal values the earliest node wins, so results do not depend on
-    // anything but the sample order.
-    if (n.value > nodes_[std::size_t(best_)].value) best_ = index;
-    return index;
+    return int(nodes_.size()) - 1;
   }
 
-  // Sets node i's view gain and heading after the fact (gains evaluated in a batch); values are
-  // stale until revalue().
-  void setView(int i, double gain, double yaw) {
+  // Node i's view is worth `gain` seen at heading `yaw`: its value by eq. 11 from its parent's.
+  void setView(int i, double gain, double yaw, double lambda,
+               DiscountCost discount = DiscountCost::kPathLength) {
     Node& n = nodes_.at(std::size_t(i));
     n.gain = gain;
     n.pose.yaw = yaw;
+    const double cost = discount == DiscountCost::kPathLength ? n.path_length : n.edge_length;
+    n.value = nodeValue(nodes_[std::size_t(n.parent)].value, gain, lambda, cost);
+    // Strictly greater: among equal values the earliest node wins (nodes are valued in index
+    // order), so results do not depend on anything but the sample order.
+    if (n.value > nodes_[std::size_t(best_)].value) best_ = i;
   }
 
-  // Recomputes every value from the gains, in index order (a parent precedes its children), and
-  // the best node: the same values and best as adding the nodes one by one with their gains.
-  void revalue(double lambda, DiscountCost discount = DiscountCost::kPathLength) {
-    best_ = 0;
-    for (std::size_t i = 1; i < nodes_.size(); ++i) {
-      Node& n = nodes_[i];
-      const double cost = discount == DiscountCost::kPathLength ? n.path_length : n.edge_length;
-      n.value = nodeValue(nodes_[std::size_t(n.parent)].value, n.gain, lambda, cost);
-      if (n.value > nodes_[std::size_t(best_)].value) best_ = int(i);
-    }
+  // Appends a child of `parent` at `pose` whose view is worth `gain`; returns its index.
+  int add(int parent, const Pose& pose, double gain, double lambda,
+          DiscountCost discount = DiscountCost::kPathLength) {
+    const int index = grow(parent, pose);
+    setView(index, gain, pose.yaw, lambda, discount);
+    return index;
   }
 
   // Index of the node nearest to p (Euclidean); the lowest index among equals.
