@@ -52,7 +52,7 @@
 #include <span>
 #include <vector>
 
-#include "map/parallel_batch.h"
+#include "map/parallel_view_gain.h"
 #include "map/semantic_map.h"
 
 namespace nbv {
@@ -102,7 +102,7 @@ struct GridViewGainStats {
   }
 };
 
-class GridViewGain : public ViewGain {
+class GridViewGain : public ParallelViewGain {
  public:
   // `max_range` (metres, 0 = none) caps every camera's range.
   GridViewGain(const SemanticMap& map, const Rig& rig, const GainFunction& gain,
@@ -112,12 +112,6 @@ class GridViewGain : public ViewGain {
 
   void evaluate(const Vec3& position, std::span<const double> yaws, std::span<double> gains,
                 const ViewGainOptions& options) const override;
-  // The viewpoints over TBB's worker threads (each thread has its own scratch and brick cache;
-  // the gains are the same as evaluate() one by one, whatever the thread count).
-  void evaluateBatch(std::span<const ViewQuery> queries,
-                     const ViewGainOptions& options) const override {
-    evaluateInParallel(*this, queries, options);
-  }
 
   // The visible voxels' keys at (position, yaw), in key order (with soft weights, those counted
   // with a weight below 1 too).

@@ -18,7 +18,7 @@
 #include <span>
 #include <vector>
 
-#include "map/parallel_batch.h"
+#include "map/parallel_view_gain.h"
 #include "map/semantic_map.h"
 
 namespace nbv {
@@ -30,7 +30,7 @@ struct PanoramaViewGainOptions {
   double max_range = 0.0;  // metres, caps every camera's range; 0 = none
 };
 
-class PanoramaViewGain : public ViewGain {
+class PanoramaViewGain : public ParallelViewGain {
  public:
   PanoramaViewGain(const SemanticMap& map, const Rig& rig, const GainFunction& gain,
                    const Bounds& workspace, const PanoramaViewGainOptions& options = {});
@@ -38,11 +38,6 @@ class PanoramaViewGain : public ViewGain {
 
   void evaluate(const Vec3& position, std::span<const double> yaws, std::span<double> gains,
                 const ViewGainOptions& options) const override;
-  // The viewpoints over TBB's worker threads; the same gains as evaluate() one by one.
-  void evaluateBatch(std::span<const ViewQuery> queries,
-                     const ViewGainOptions& options) const override {
-    evaluateInParallel(*this, queries, options);
-  }
 
   // The visible voxels' keys at (position, yaw), in key order.
   void visibleVoxels(const Vec3& position, double yaw, const ViewGainOptions& options,

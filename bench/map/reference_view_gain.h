@@ -10,12 +10,12 @@
 
 #include <vector>
 
-#include "map/parallel_batch.h"
+#include "map/parallel_view_gain.h"
 #include "map/semantic_map.h"
 
 namespace nbv {
 
-class ReferenceViewGain : public ViewGain {
+class ReferenceViewGain : public ParallelViewGain {
  public:
   // `max_range` (metres, 0 = none) caps every camera's range, like MapViewGainOptions::max_range.
   ReferenceViewGain(const SemanticMap& map, const Rig& rig, const GainFunction& gain,
@@ -23,11 +23,6 @@ class ReferenceViewGain : public ViewGain {
 
   void evaluate(const Vec3& position, std::span<const double> yaws, std::span<double> gains,
                 const ViewGainOptions& options) const override;
-  // The viewpoints over TBB's worker threads; the same gains as evaluate() one by one.
-  void evaluateBatch(std::span<const ViewQuery> queries,
-                     const ViewGainOptions& options) const override {
-    evaluateInParallel(*this, queries, options);
-  }
 
   // The visible voxels' keys at (position, yaw), in key order.
   void visibleVoxels(const Vec3& position, double yaw, const ViewGainOptions& options,

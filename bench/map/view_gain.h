@@ -16,7 +16,7 @@
 #include <span>
 #include <vector>
 
-#include "map/parallel_batch.h"
+#include "map/parallel_view_gain.h"
 #include "map/semantic_map.h"
 
 namespace nbv {
@@ -30,7 +30,7 @@ struct MapViewGainOptions {
   double max_range = 0.0;
 };
 
-class MapViewGain : public ViewGain {
+class MapViewGain : public ParallelViewGain {
  public:
   // The map, rig and gain function must outlive this object. `workspace` bounds the voxels that
   // count: a voxel whose centre lies outside it is traversed (it can still occlude) but not valued.
@@ -42,11 +42,6 @@ class MapViewGain : public ViewGain {
   // the space in front of the sensor from its origin. Thread-safe and deterministic.
   void evaluate(const Vec3& position, std::span<const double> yaws, std::span<double> gains,
                 const ViewGainOptions& options) const override;
-  // The viewpoints over TBB's worker threads; the same gains as evaluate() one by one.
-  void evaluateBatch(std::span<const ViewQuery> queries,
-                     const ViewGainOptions& options) const override {
-    evaluateInParallel(*this, queries, options);
-  }
 
   // The distinct voxels inside the workspace that the rig sees at (position, yaw), in the order
   // rays first reach them (cameras in rig order, pixel rows top to bottom).
