@@ -11,7 +11,6 @@
 #include <stdexcept>
 #include <string>
 
-
 #include "map/gain_batch.h"
 #include "map/voxel_blocks.h"
 #include "map/voxel_walk.h"
@@ -65,6 +64,12 @@ struct Brick {
   std::array<std::uint8_t, kBrickSide * kBrickSide> worth;
   std::uint64_t filled = 0;   // map revision it was read at
   std::uint64_t checked = 0;  // BrickCache::epoch it was last checked against the map in
+
+  // Caches voxel `at`'s value ((column << 3) + (z & 7)); a 0 clears its `worth` bit.
+  void store(int at, float v) {
+    value[std::size_t(at)] = v;
+    if (v == 0.0f) worth[std::size_t(at >> kBrickShift)] &= std::uint8_t(~(1u << (at & 7)));
+  }
 };
 
 // A local column's voxels as bits (bit z & 63 of word z >> 6, z the local index).
@@ -179,15 +184,14 @@ struct GridViewGain::Scratch {
   // One column's words: candidates, those some yaw sees, and those whose value is not known to be 0.
   std::vector<Word> own_any, own_all, neutral_any, neutral_all, cand, cand_view, worth;
   std::vector<double> prefix;        // one column's running sums
-  std::vector<float*> column_slots;  // per brick along z: the column's values (z & 7 = 0) in it
-  std::vector<Brick*> column_bricks;  // and the brick (null: not cached)
+  std::vector<Brick*> column_bricks;  // per brick along z: the current column's (null: not cached)
   std::vector<float> neutral_fraction;
   // Voxels visible but not valued yet.
   struct Pending {
     std::size_t cell;
     VoxelKey key;
-    float* slot;   // its value's place in the brick cache, or null
-    Brick* brick;  // the brick of `slot`
+    Brick* brick;  // its brick in the cache, or null
+    int at;        // its place in the brick (Brick::store)
     float weight;  // what its value counts with
   };
   std::vector<Pending> pending;
@@ -612,7 +616,6 @@ void GridViewGain::collect(const Vec3& position, std::span<const double> yaws,
                                 : std::numeric_limits<double>::infinity();
   const int brick_z0 = s.lo.k[2] >> kBrickShift;
   const std::size_t n_bz = std::size_t((hi.k[2] >> kBrickShift) - brick_z0 + 1);
-  s.column_slots.assign(n_bz, nullptr);
   s.column_bricks.assign(n_bz, nullptr);
   // The bricks of the last column's footprint (8 x 8 columns), per brick along z, once looked up.
   std::vector<Brick*> footprint_brick(n_bz, nullptr);
@@ -676,19 +679,16 @@ void GridViewGain::collect(const Vec3& position, std::span<const double> yaws,
           footprint_has[bz] = 1;
         }
         Brick* b = footprint_brick[bz];
-        float*& slots = s.column_slots[bz];
         s.column_bricks[bz] = b;
         unsigned bits = 0, worth_bits = 0xFFu;
         if (b) {
           bits = unsigned(b->occupied[std::size_t(brick_column)]) >> off;
           worth_bits = unsigned(b->worth[std::size_t(brick_column)]) >> off;
-          slots = b->value.data() + (brick_column << kBrickShift);
         } else {
           for (int r = 0; r < run; ++r)
             bits |= unsigned(occupiedKey(
                         VoxelKey{{std::uint16_t(kx), std::uint16_t(ky), std::uint16_t(kz + r)}}))
                     << r;
-          slots = nullptr;
         }
         const unsigned run_mask = (1u << run) - 1u;
         const Word w = Word(bits & run_mask), v = Word(worth_bits & run_mask);
@@ -957,25 +957,31 @@ void GridViewGain::collect(const Vec3& position, std::span<const double> yaws,
       std::fill(vis_value + column.k0, vis_value + column.k1 + 1, 0.0f);
       Word* vis = s.vis_mask.data() + col * std::size_t(words);
       std::fill(vis, vis + words, Word(0));
-      // The cached value of the candidate at z (NaN while not valued) and its cache slot.
-      auto cached = [&](int z, float*& slot) {
-        const int kz = s.lo.k[2] + z;
-        float* slots = s.column_slots[std::size_t((kz >> kBrickShift) - brick_z0)];
-        slot = slots ? slots + (kz & (kBrickSide - 1)) : nullptr;
-        return slot ? *slot : std::numeric_limits<float>::quiet_NaN();
+      // The candidate at z: its brick (null: not cached), its place there (Brick::store) and its
+      // cached value (NaN while not valued). Read before visibility is decided: the load then
+      // overlaps that work (about 2 % faster in plan_benchmark than reading it in count()).
+      struct Cached {
+        Brick* brick;
+        int at;
+        float value;
       };
-      // A visible candidate: its bit, and its value times `weight` (or valued later).
-      auto count = [&](int w, int z, float value, float* slot, float weight) {
+      auto cached = [&](int z) {
+        const int kz = s.lo.k[2] + z;
+        Brick* b = s.column_bricks[std::size_t((kz >> kBrickShift) - brick_z0)];
+        const int at = (brick_column << kBrickShift) + (kz & (kBrickSide - 1));
+        return Cached{b, at, b ? b->value[std::size_t(at)] : std::numeric_limits<float>::quiet_NaN()};
+      };
+      // A visible candidate: its bit, and its value times `weight`, or valued later (candidates
+      // whose cached value is 0 were dropped with the `worth` bits).
+      auto count = [&](int w, int z, const Cached& c, float weight) {
         ++st.visible;
         vis[w] |= bitAt(z);
-        vis_value[z] = std::isnan(value) ? value : value * weight;
-        if (std::isnan(value))
+        vis_value[z] = c.value * weight;  // NaN while pending
+        if (std::isnan(c.value))
           s.pending.push_back(
               {base + std::size_t(z),
                VoxelKey{{std::uint16_t(kx), std::uint16_t(ky), std::uint16_t(s.lo.k[2] + z)}},
-               slot,
-               s.column_bricks[std::size_t(((s.lo.k[2] + z) >> kBrickShift) - brick_z0)],
-               weight});
+               c.brick, c.at, weight});
       };
       for (int w = 0; w < words; ++w) {
         Word m = cand_view[w] & cand[w];
@@ -985,19 +991,14 @@ void GridViewGain::collect(const Vec3& position, std::span<const double> yaws,
           // Every path free: visible, with the full weight.
           for (Word sure = m & own_all[w]; sure; sure &= sure - 1) {
             const int z = 64 * w + std::countr_zero(sure);
-            float* slot;
-            const float value = cached(z, slot);
-            if (skip_zero && value == 0.0f) continue;  // known to add nothing
-            count(w, z, value, slot, s.weight);
+            count(w, z, cached(z), s.weight);
           }
           m &= ~own_all[w];
         }
         for (; m; m &= m - 1) {
           const int z = 64 * w + std::countr_zero(m);
           const int kz = s.lo.k[2] + z;
-          float* slot;
-          const float value = cached(z, slot);
-          if (skip_zero && value == 0.0f) continue;  // known to add nothing
+          const Cached c = cached(z);
           bool visible;
           float weight = s.weight;
           if (!origin_inside) {
@@ -1015,7 +1016,7 @@ void GridViewGain::collect(const Vec3& position, std::span<const double> yaws,
           if (!visible && !(origin_inside ? lineFreeLocal(Vec3(cxw, cyw, zc[z]), key)
                                           : lineFree(Vec3(cxw, cyw, zc[z]), key)))
             continue;
-          count(w, z, value, slot, weight);
+          count(w, z, c, weight);
         }
       }
     }
@@ -1031,13 +1032,7 @@ void GridViewGain::valuePending(Scratch& s) const {
   for (std::size_t j = 0; j < n_p; ++j) {
     const Scratch::Pending& p = s.pending[j];
     s.vis_value[p.cell] = s.out[j] * p.weight;
-    if (p.slot) {
-      *p.slot = s.out[j];
-      if (s.out[j] == 0.0f) {  // known to add nothing from now on
-        const std::ptrdiff_t at = p.slot - p.brick->value.data();
-        p.brick->worth[std::size_t(at >> kBrickShift)] &= std::uint8_t(~(1u << (at & 7)));
-      }
-    }
+    if (p.brick) p.brick->store(p.at, s.out[j]);
   }
   stats().valued += n_p;
 }
