@@ -47,10 +47,15 @@ inline Args parse(int argc, char** argv, const char* quick_min_time = nullptr) {
   return a;
 }
 
+// Where `flag` is in a.argv (end() when absent).
+inline std::vector<char*>::iterator findFlag(Args& a, const char* flag) {
+  return std::find_if(a.argv.begin(), a.argv.end(),
+                      [&](const char* s) { return std::strcmp(s, flag) == 0; });
+}
+
 // Removes `flag` from a.argv; whether it was there.
 inline bool takeFlag(Args& a, const char* flag) {
-  const auto it = std::find_if(a.argv.begin(), a.argv.end(),
-                               [&](const char* s) { return std::strcmp(s, flag) == 0; });
+  const auto it = findFlag(a, flag);
   if (it == a.argv.end()) return false;
   a.argv.erase(it);
   return true;
@@ -60,8 +65,7 @@ inline bool takeFlag(Args& a, const char* flag) {
 // `whole`), or `fallback` when the flag is absent; throws std::invalid_argument naming the flag
 // when VALUE is missing or not such a number.
 inline double takePositive(Args& a, const char* flag, double fallback, bool whole = false) {
-  const auto it = std::find_if(a.argv.begin(), a.argv.end(),
-                               [&](const char* s) { return std::strcmp(s, flag) == 0; });
+  const auto it = findFlag(a, flag);
   if (it == a.argv.end()) return fallback;
   char* end = nullptr;
   const double v = it + 1 != a.argv.end() ? std::strtod(*(it + 1), &end) : 0.0;

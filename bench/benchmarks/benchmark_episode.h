@@ -64,6 +64,7 @@ struct Phases {
   std::vector<double> nodes, gain_calls;
   int collisions = 0;  // referee hits over the whole episode, recorded or not
   GridViewGainStats work{};  // grid evaluator counters summed over the recorded iterations
+  std::size_t work_calls = 0;  // the gain calls they come from (those run on the planning thread)
 };
 
 inline double median(std::vector<double> v) {
@@ -71,30 +72,46 @@ inline double median(std::vector<double> v) {
   return v.empty() ? 0.0 : v[v.size() / 2];
 }
 
-namespace detail {
-using Clock = std::chrono::steady_clock;
-inline double msSince(Clock::time_point t0) {
-  return std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
-}
-// Passes calls to the evaluator of the moment, counting them (the grid's work counters only for
-// viewpoints evaluated on this thread).
-struct SwitchedViewGain : ViewGain {
+// Passes view-gain calls on to `target` (which may change between calls), counting them, timing
+// them (CPU time of the calling thread) and summing the grid evaluator's work counters, which only
+// the calls evaluated on this thread have. Batches go one viewpoint after the other through
+// evaluate() on this thread (planning on one core) unless `threaded_batches`, when they go whole to
+// the target (over its worker threads, as in a run; counted, not timed).
+struct MeteredViewGain : ViewGain {
   const ViewGain* target = nullptr;
-  bool threaded_batches = true;
-  mutable int calls = 0;
+  bool threaded_batches = false;
+  mutable int calls = 0, work_calls = 0;
+  mutable double seconds = 0.0;
   mutable GridViewGainStats work{};
+  explicit MeteredViewGain(const ViewGain* t = nullptr) : target(t) {}
   void evaluate(const Vec3& p, std::span<const double> yaws, std::span<double> gains,
                 const ViewGainOptions& o) const override {
+    const double t0 = bench_timing::threadCpuSeconds();
     target->evaluate(p, yaws, gains, o);
+    seconds += bench_timing::threadCpuSeconds() - t0;
     ++calls;
-    if (dynamic_cast<const GridViewGain*>(target)) work += GridViewGain::lastStats();
+    if (dynamic_cast<const GridViewGain*>(target)) {
+      work += GridViewGain::lastStats();
+      ++work_calls;
+    }
   }
   void evaluateBatch(std::span<const ViewQuery> q, const ViewGainOptions& o) const override {
     if (!threaded_batches) return ViewGain::evaluateBatch(q, o);  // this->evaluate, in turn
     target->evaluateBatch(q, o);
     calls += int(q.size());
   }
+  void reset() {
+    calls = work_calls = 0;
+    seconds = 0.0;
+    work = {};
+  }
 };
+
+namespace detail {
+using Clock = std::chrono::steady_clock;
+inline double msSince(Clock::time_point t0) {
+  return std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
+}
 }  // namespace detail
 
 inline Phases runEpisode(const std::string& scene_path, const Config& cfg) {
@@ -136,8 +153,7 @@ inline Phases runEpisode(const std::string& scene_path, const Config& cfg) {
   std::unique_ptr<ViewGain> later;
   if (cfg.later == Evaluator::kReference)
     later = std::make_unique<ReferenceViewGain>(map, rig, *gain, scene.workspace);
-  detail::SwitchedViewGain view;
-  view.target = &grid;
+  MeteredViewGain view(&grid);
   view.threaded_batches = cfg.threaded_batches;
   services.view_gain = &view;
   services.seed = deriveSeed(1, "planner");
@@ -167,8 +183,7 @@ inline Phases runEpisode(const std::string& scene_path, const Config& cfg) {
       fusion.fuse(map, sensor, inverse, rig.cameras[c], frames[c], 1, cfg.free_stride);
       fuse_ms += msSince(t0);
     }
-    view.calls = 0;
-    view.work = {};
+    view.reset();
     t0 = Clock::now();
     const double c0 = bench_timing::threadCpuSeconds();
     const PlanResult plan = planner.plan(PlanRequest{pose, it, 0.0});
@@ -196,6 +211,7 @@ inline Phases runEpisode(const std::string& scene_path, const Config& cfg) {
       out.nodes.push_back(double(planner.tree().size() - 1));
       out.gain_calls.push_back(view.calls);
       out.work += view.work;
+      out.work_calls += std::size_t(view.work_calls);
     }
     out.collisions += hit ? 1 : 0;
     if (plan.status == PlanStatus::kNothingToGain) break;

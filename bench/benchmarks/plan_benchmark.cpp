@@ -28,7 +28,6 @@
 #include <ctime>
 #include <functional>
 #include <memory>
-#include <numeric>
 #include <string>
 #include <thread>
 #include <vector>
@@ -50,24 +49,7 @@ const double kRunGainRange = bench_episode::runSettings().gain_range;  // scenes
 
 using bench_timing::threadCpuSeconds;
 
-// Services that time the calls they pass on.
-struct TimedViewGain : ViewGain {
-  const ViewGain& inner;
-  mutable double seconds = 0.0;
-  mutable int calls = 0;
-  mutable GridViewGainStats work{};  // summed over the calls (grid evaluator only)
-  explicit TimedViewGain(const ViewGain& v) : inner(v) {}
-  void evaluate(const Vec3& p, std::span<const double> yaws, std::span<double> gains,
-                const ViewGainOptions& o) const override {
-    const double t0 = threadCpuSeconds();
-    inner.evaluate(p, yaws, gains, o);
-    seconds += threadCpuSeconds() - t0;
-    ++calls;
-    if (dynamic_cast<const GridViewGain*>(&inner)) {
-      work += GridViewGain::lastStats();
-    }
-  }
-};
+// A collision checker that times the calls it passes on (view gains: bench_episode::MeteredViewGain).
 struct TimedCollision : CollisionChecker {
   const CollisionChecker& inner;
   mutable double seconds = 0.0;
@@ -109,14 +91,11 @@ Vec3 startPosition(int i) {
 struct PlanSamples {
   std::vector<double> total, gain, coll, nodes, calls;
   GridViewGainStats work{};
-  std::size_t all_calls = 0;
+  std::size_t work_calls = 0;
 
   PlanTimes times() const {
-    const std::size_t c = std::max<std::size_t>(1, all_calls);
-    const GridViewGainStats w = {work.cells / c,   work.in_view / c, work.rays / c,
-                                 work.visible / c, work.valued / c,  work.bricks_filled / c,
-                                 work.pass / c,    work.shares / c};
-    return {median(total), median(gain), median(coll), median(nodes), median(calls), w};
+    return {median(total), median(gain),  median(coll),
+            median(nodes), median(calls), work.perCall(work_calls)};
   }
 };
 
@@ -134,7 +113,7 @@ std::vector<PlanTimes> planTimes(const std::vector<MakeView>& make_views, double
       PlanSamples& out = samples[v];
       const std::unique_ptr<ViewGain> view = make_views[v](gain_range);
       const MapCollisionChecker collision(*s.map);
-      TimedViewGain timed_view(*view);
+      const bench_episode::MeteredViewGain timed_view(view.get());
       TimedCollision timed_collision(collision);
       Services services;
       services.collision = &timed_collision;
@@ -151,7 +130,7 @@ std::vector<PlanTimes> planTimes(const std::vector<MakeView>& make_views, double
       out.coll.push_back(1e3 * timed_collision.seconds);
       out.nodes.push_back(double(explorer.tree().size() - 1));
       out.calls.push_back(timed_view.calls);
-      out.all_calls += std::size_t(timed_view.calls);
+      out.work_calls += std::size_t(timed_view.work_calls);
       out.work += timed_view.work;
       benchmark::DoNotOptimize(r.gain);
     }
@@ -221,17 +200,13 @@ bench_episode::Phases loopPlans(const LoopMode& mode, int warm, int timed, bool 
 }
 
 void printLoop(const char* what, const bench_episode::Phases& p, int warm) {
-  const std::size_t calls = std::max<std::size_t>(
-      1, std::size_t(std::accumulate(p.gain_calls.begin(), p.gain_calls.end(), 0.0)));
   std::printf(
       "rrt_nbv plan in an episode, %s, iterations %d-%zu: median %.2f ms CPU (wall %.2f ms), %.0f "
       "nodes, %.0f gain calls, %d referee collisions in the episode\n",
       what, warm, warm + p.plan.size() - 1, bench_episode::median(p.plan_cpu),
       bench_episode::median(p.plan), bench_episode::median(p.nodes),
       bench_episode::median(p.gain_calls), p.collisions);
-  const GridViewGainStats& w = p.work;
-  printWork({w.cells / calls, w.in_view / calls, w.rays / calls, w.visible / calls,
-             w.valued / calls, w.bricks_filled / calls, w.pass / calls, w.shares / calls});
+  printWork(p.work.perCall(p.work_calls));
 }
 
 }  // namespace

@@ -100,6 +100,12 @@ struct GridViewGainStats {
     valued += o.valued, bricks_filled += o.bricks_filled, pass += o.pass, shares += o.shares;
     return *this;
   }
+  // Each counter divided by `calls` (at least 1): the average per call.
+  GridViewGainStats perCall(std::size_t calls) const {
+    const std::size_t c = calls ? calls : 1;
+    return {cells / c, in_view / c, rays / c, visible / c, valued / c, bricks_filled / c,
+            pass / c, shares / c};
+  }
 };
 
 class GridViewGain : public ParallelViewGain {
