@@ -318,9 +318,6 @@ TEST_F(GridGainTest, CachedValuesFollowTheMapRevision) {
   }
 }
 
-// The cache keeps the bricks of blocks no scan changed since they were read: after a scan far
-// away nothing is read again, after one in view only the changed blocks are; the gains are a
-// fresh evaluator's either way.
 // Once valued, voxels worth 0 (every known voxel under Bircher's gain) leave the candidates: the
 // second call at a pose looks at fewer voxels and gives bit-identical gains, equal to the
 // reference's; under the entropy gain no voxel is worth 0, so nothing is dropped.
@@ -351,6 +348,9 @@ TEST_F(GridGainTest, VoxelsKnownToBeWorthNothingAreSkippedWithTheSameGains) {
   }
 }
 
+// The cache keeps the bricks of blocks no scan changed since they were read: after a scan far
+// away nothing is read again, after one in view only the changed blocks are; the gains are a
+// fresh evaluator's either way.
 TEST_F(GridGainTest, BricksOfUnchangedBlocksAreKeptAcrossRevisions) {
   buildScene();
   const Rig rig = rig4(0.0);
@@ -444,16 +444,34 @@ TEST_F(GridGainTest, UnalignedYawsUseTheTableConservatively) {
 
 // rrt_nbv on the grid evaluator: a seed fixes the tree, whether the evaluator's cache is cold
 // (a new evaluator) or warm (filled by an earlier plan on the same map revision).
-TEST_F(GridGainTest, PlannerTreeIsFixedBySeedWithColdOrWarmCache) {
-  buildScene();
-  const Rig rig = rig4(0.15);
-  const MapCollisionChecker collision(map_);
+// The small map's planner: a tree of at least 20 nodes, 3 m gain range, 1 m edges.
+rrt::Settings smallPlanner(rrt::Orientation orientation) {
   rrt::Settings settings;
   settings.initial_iterations = 20;
   settings.gain_range = 3.0;
   settings.extension_range = 1.0;
   settings.uav_radius = 0.3;
-  settings.orientation = rrt::Orientation::kGreedyQuantized;
+  settings.orientation = orientation;
+  return settings;
+}
+
+// Every node of a tree (position, heading, gain, value) and the best node's index, as numbers.
+std::vector<double> treeNumbers(const rrt::Tree& tree) {
+  std::vector<double> out;
+  for (std::size_t i = 1; i < tree.size(); ++i) {
+    const rrt::Node& n = tree.node(int(i));
+    out.insert(out.end(), {n.pose.position.x(), n.pose.position.y(), n.pose.position.z(),
+                           n.pose.yaw, n.gain, n.value});
+  }
+  out.push_back(tree.best());
+  return out;
+}
+
+TEST_F(GridGainTest, PlannerTreeIsFixedBySeedWithColdOrWarmCache) {
+  buildScene();
+  const Rig rig = rig4(0.15);
+  const MapCollisionChecker collision(map_);
+  const rrt::Settings settings = smallPlanner(rrt::Orientation::kGreedyQuantized);
   const auto plan = [&](const ViewGain& view, std::uint64_t seed) {
     Services services;
     services.collision = &collision;
@@ -464,17 +482,11 @@ TEST_F(GridGainTest, PlannerTreeIsFixedBySeedWithColdOrWarmCache) {
     PlanRequest request;
     request.current.position = Vec3(0.05, 0.02, 0.03);
     explorer.plan(request);
-    std::vector<double> out;
-    for (std::size_t i = 1; i < explorer.tree().size(); ++i) {
-      const rrt::Node& n = explorer.tree().node(int(i));
-      out.insert(out.end(), {n.pose.position.x(), n.pose.position.y(), n.pose.position.z(),
-                             n.pose.yaw, n.gain});
-    }
-    return out;
+    return treeNumbers(explorer.tree());
   };
   const GridViewGain view(map_, rig, entropy_, workspace());
   const std::vector<double> cold = plan(view, 5);
-  ASSERT_GE(cold.size(), 20u * 5u);
+  ASSERT_GE(cold.size(), 20u * 6u);
   EXPECT_EQ(plan(view, 5), cold);  // warm cache
   const GridViewGain fresh(map_, rig, entropy_, workspace());
   EXPECT_EQ(plan(fresh, 5), cold);
@@ -506,12 +518,7 @@ TEST_F(GridGainTest, PlannerTreeIsTheSameWithBatchedOrOneByOneGains) {
   };
   for (const rrt::Orientation orientation :
        {rrt::Orientation::kUniform, rrt::Orientation::kGreedyQuantized}) {
-    rrt::Settings settings;
-    settings.initial_iterations = 20;
-    settings.gain_range = 3.0;
-    settings.extension_range = 1.0;
-    settings.uav_radius = 0.3;
-    settings.orientation = orientation;
+    const rrt::Settings settings = smallPlanner(orientation);
     const auto plans = [&](const ViewGain& view) {
       Services services;
       services.collision = &collision;
@@ -525,12 +532,8 @@ TEST_F(GridGainTest, PlannerTreeIsTheSameWithBatchedOrOneByOneGains) {
       for (int step = 0; step < 2; ++step) {
         const PlanResult r = explorer.plan(request);
         EXPECT_EQ(r.status, PlanStatus::kOk);
-        for (std::size_t i = 1; i < explorer.tree().size(); ++i) {
-          const rrt::Node& n = explorer.tree().node(int(i));
-          out.insert(out.end(), {n.pose.position.x(), n.pose.position.y(), n.pose.position.z(),
-                                 n.pose.yaw, n.gain, n.value});
-        }
-        out.push_back(explorer.tree().best());
+        const std::vector<double> tree = treeNumbers(explorer.tree());
+        out.insert(out.end(), tree.begin(), tree.end());
         if (!r.path.empty()) request.current = r.path.front();
       }
       return out;
