@@ -5,9 +5,11 @@ are class ids into the dataset's "classes"; load() maps them onto the model's cl
 so a dataset with a different class order still trains the same channels.
 
 Augmentation runs on whole batches in torch, drawn from a torch.Generator, so a seed fixes it:
-random scaled crop (or a native-scale crop with mild zoom jitter) and horizontal flip (geometry, labels follow with nearest sampling), optional
-per-class recolouring (class_colour) and per-class surface patterns (class_pattern), then a heavy colour chain for crossing the style gap (brightness, contrast, saturation, hue rotation,
-channel permutation, grayscale, inversion, gamma, per-channel gain, blur, noise).
+random scaled crop (or a native-scale crop with mild zoom jitter) and horizontal flip (geometry,
+labels follow with nearest sampling), optional per-class recolouring (class_colour) and per-class
+surface patterns (class_pattern), then a heavy colour chain for crossing the style gap (brightness,
+contrast, saturation, hue rotation, channel permutation, grayscale, inversion, gamma, per-channel
+gain, blur, noise).
 """
 
 import csv

@@ -161,6 +161,22 @@ def fit_check(cfg, model, tag):
     return out
 
 
+def save_checkpoint(path, cfg, model, n, optimizer=None, history=(), seconds=0.0, **extra):
+    """The checkpoint after the first n stages: weights, optimizer state, recipe and history."""
+    torch.save(dict({"state_dict": model.state_dict(),
+                     "optimizer": optimizer.state_dict() if optimizer else None,
+                     "classes": cfg["classes"], "mean": cfg["mean"], "std": cfg["std"],
+                     "arch": arch_at(cfg, n), "recipe": _recipe(cfg), "stages": cfg["stages"][:n],
+                     "history": list(history), "train_seconds": seconds}, **extra), path)
+
+
+def train_mode(model, frozen):
+    """Training mode, with the BNs kept in eval mode once they are folded and frozen."""
+    model.train()
+    if frozen:
+        fold.freeze_bn(model)
+
+
 def init_from_onnx(cfg, ckpt_path, onnx_path, n, seconds):
     """Writes a checkpoint of the first n stages holding the weights of an exported model (folded,
     fold.load_onnx), for when the stage checkpoints behind a shipped model are gone; training
@@ -170,10 +186,8 @@ def init_from_onnx(cfg, ckpt_path, onnx_path, n, seconds):
     torch.manual_seed(cfg["seed"])
     model = BiSeNetSmall(num_classes=len(cfg["classes"]), **arch_at(cfg, n))
     fold.load_onnx(model, onnx_path)
-    torch.save({"state_dict": model.state_dict(), "optimizer": None, "classes": cfg["classes"],
-                "mean": cfg["mean"], "std": cfg["std"], "arch": arch_at(cfg, n),
-                "recipe": _recipe(cfg), "stages": cfg["stages"][:n], "history": [],
-                "train_seconds": seconds, "from_onnx": export.sha256_of(onnx_path)}, ckpt_path)
+    save_checkpoint(ckpt_path, cfg, model, n, seconds=seconds,
+                    from_onnx=export.sha256_of(onnx_path))
     log("wrote %s: stages 1-%d from %s" % (ckpt_path, n, onnx_path))
 
 
@@ -293,9 +307,7 @@ def train(cfg, ckpt_path):
 
         total, step, epoch = st["steps"], 0, 0
         while step < total:
-            model.train()
-            if frozen:
-                fold.freeze_bn(model)
+            train_mode(model, frozen)
             te, loss_sum, n = time.time(), 0.0, 0
             for x, y in batches:
                 # Optional linear warm-up: a fresh Adam's first steps are ~lr on every weight.
@@ -326,9 +338,7 @@ def train(cfg, ckpt_path):
                                     "val": fit_check(cfg, model, "stage %d step %d%s" % (
                                         si + 1, step, " (ema)" if ema is not None else ""))})
                     swap_ema()
-                    model.train()
-                    if frozen:
-                        fold.freeze_bn(model)
+                    train_mode(model, frozen)
                 if step >= total:
                     break
             row = {"stage": si, "epoch": epoch, "steps": n, "size": st["size"],
@@ -341,10 +351,7 @@ def train(cfg, ckpt_path):
             swap_ema()
             log("stage %d: kept the moving average of the weights (decay %g)" % (si + 1,
                                                                                  st["ema"]))
-        torch.save({"state_dict": model.state_dict(), "optimizer": opt.state_dict(),
-                    "classes": cfg["classes"], "mean": cfg["mean"], "std": cfg["std"],
-                    "arch": arch_at(cfg, si + 1), "recipe": _recipe(cfg), "stages": cfg["stages"][:si + 1],
-                    "history": history, "train_seconds": time.time() - t0}, ckpt_path)
+        save_checkpoint(ckpt_path, cfg, model, si + 1, opt, history, time.time() - t0)
         # A copy per stage, so a stage that does worse on the validation set can be dropped from
         # the recipe and training resumed from the one before.
         shutil.copyfile(ckpt_path, os.path.join(os.path.dirname(ckpt_path),
