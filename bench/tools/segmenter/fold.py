@@ -4,9 +4,9 @@ fold_bn(model) moves every BatchNorm's eval-mode affine map into the convolution
 conv weight is scaled by gamma / sqrt(var + eps), and the BN keeps only a bias (gamma = 1,
 running_mean = 0, running_var = 1 - eps, beta = the folded bias), so eval-mode BN is exactly "+ bias"
 and the network computes what it did before; by default each channel's weights are then brought
-back to He-initialisation size with the factor kept as the BN's gamma (a per-channel scale). Trained afterwards with the BNs in eval mode
-(freeze_bn), the net has no batch statistics at all, so the batch size no longer matters and
-the exporter folds the BNs again as before.
+back to He-initialisation size with the factor kept as the BN's gamma (a per-channel scale).
+Trained afterwards with the BNs in eval mode (freeze_bn), the net has no batch statistics at all,
+so the batch size no longer matters and the exporter folds the BNs again as before.
 
 load_onnx(model, path) fills a BiSeNetSmall of the exported architecture from the ONNX file's
 folded weights (matched by the module names the exporter writes into the node names), in the
