@@ -20,7 +20,8 @@
 // iteration `warm` on (the same states up to there):
 //   ratio plan_loop_vs_reference <reference plan time / grid plan time, run.yaml's defaults>.
 // `--quick` (or NBV_BENCH_QUICK=1) plans fewer times; `--no-reference` skips the reference plans
-// (for profiling the grid evaluator).
+// (for profiling the grid evaluator); `--episode-only` runs only the three one-core episode modes
+// (for A/B runs of two builds side by side, one per core).
 #include <benchmark/benchmark.h>
 
 #include <algorithm>
@@ -164,8 +165,9 @@ void printWork(const GridViewGainStats& w) {
     std::printf(
         "  per gain call: %zu voxels in range, %zu in view, %zu exact rays, %zu counted, %zu "
         "newly valued, %zu bricks read; visibility pass %zu voxels, %zu with a share of free "
-        "paths\n",
-        w.cells, w.in_view, w.rays, w.visible, w.valued, w.bricks_filled, w.pass, w.shares);
+        "paths, %zu in columns no free path enters\n",
+        w.cells, w.in_view, w.rays, w.visible, w.valued, w.bricks_filled, w.pass, w.shares,
+        w.hidden_columns);
 }
 
 void print(const char* what, double range, const PlanTimes& t) {
@@ -216,12 +218,33 @@ int main(int argc, char** argv) {
   nbv::bench_args::Args args = nbv::bench_args::parse(argc, argv, "--benchmark_min_time=0.2");
   const bool quick = args.quick;
   const bool with_reference = !nbv::bench_args::takeFlag(args, "--no-reference");
+  const bool episode_only = nbv::bench_args::takeFlag(args, "--episode-only");
   int n = args.argc();
   nbv::bench_map::prepare(quick);
   benchmark::Initialize(&n, args.argv.data());
   benchmark::RunSpecifiedBenchmarks();
   const nbv::bench_map::Setup& s = nbv::bench_map::setup();
   const int plans = quick ? 10 : 40;
+  const int warm = quick ? 40 : 80, timed = quick ? 20 : 40;
+  using G = nbv::bench_episode::Gain;
+  using O = nbv::rrt::Orientation;
+  const nbv::LoopMode modes[] = {
+      {"uniform yaw, bircher (run.yaml)", O::kUniform, G::kBircher},
+      {"uniform yaw, semantic vessel_bias", O::kUniform, G::kSemanticVesselBias},
+      {"greedy_quantized 8 yaws, semantic vessel_bias", O::kGreedyQuantized,
+       G::kSemanticVesselBias}};
+  double run_default = 0.0;
+  auto episodes = [&] {
+    for (const nbv::LoopMode& mode : modes) {
+      const nbv::bench_episode::Phases p = nbv::loopPlans(mode, warm, timed, false);
+      nbv::printLoop(mode.name, p, warm);
+      if (&mode == &modes[0]) run_default = nbv::bench_episode::median(p.plan_cpu);
+    }
+  };
+  if (episode_only) {
+    episodes();
+    return 0;
+  }
   std::printf("scene %s, M3, >= 30 nodes x 8 yaws (greedy_quantized), extension 3 m, CPU time\n",
               s.scene_path.c_str());
   // The planner's evaluator and, taking turns with it, the grid with exact rays in between
@@ -236,20 +259,7 @@ int main(int argc, char** argv) {
   nbv::print("grid with exact rays", 8.0, grid8[1]);
   std::printf("ratio plan_grid_vs_grid_rays %.2f\n", grid[1].total / grid[0].total);
   std::printf("ratio plan_grid_vs_grid_rays_8m %.2f\n", grid8[1].total / grid8[0].total);
-  const int warm = quick ? 40 : 80, timed = quick ? 20 : 40;
-  using G = nbv::bench_episode::Gain;
-  using O = nbv::rrt::Orientation;
-  const nbv::LoopMode modes[] = {
-      {"uniform yaw, bircher (run.yaml)", O::kUniform, G::kBircher},
-      {"uniform yaw, semantic vessel_bias", O::kUniform, G::kSemanticVesselBias},
-      {"greedy_quantized 8 yaws, semantic vessel_bias", O::kGreedyQuantized,
-       G::kSemanticVesselBias}};
-  double run_default = 0.0;
-  for (const nbv::LoopMode& mode : modes) {
-    const nbv::bench_episode::Phases p = nbv::loopPlans(mode, warm, timed, false);
-    nbv::printLoop(mode.name, p, warm);
-    if (&mode == &modes[0]) run_default = nbv::bench_episode::median(p.plan_cpu);
-  }
+  episodes();
   // As in a run: the first nodes' gains in one batch over the evaluator's threads (CPU time of the
   // planning thread then misses the workers': wall time is the figure).
   const std::string threaded = "uniform yaw, bircher (run.yaml), batches over the threads of " +

@@ -657,6 +657,40 @@ void GridViewGain::collect(const Vec3& position, std::span<const double> yaws,
         while (zl > 0 && rxy + rz[zl - 1] * rz[zl - 1] <= pass2) --zl;
       }
 
+      // The neighbour columns one step closer to the origin (absent: the neutral column).
+      Word* ea = s.eff_any.data() + col * std::size_t(words);
+      Word* el = s.eff_all.data() + col * std::size_t(words);
+      const Word *xa = s.neutral_any.data(), *xl = s.neutral_all.data();
+      const Word *ya = xa, *yl = xl;
+      const float* xf = s.neutral_fraction.data();
+      const float* yf = xf;
+      if (dx) {
+        const std::size_t c = x > o[0] ? col - std::size_t(s.ny) : col + std::size_t(s.ny);
+        xa = s.eff_any.data() + c * std::size_t(words);
+        xl = s.eff_all.data() + c * std::size_t(words);
+        xf = s.eff_fraction.data() + c * nzs;
+      }
+      if (dy) {
+        const std::size_t c = y > o[1] ? col - 1 : col + 1;
+        ya = s.eff_any.data() + c * std::size_t(words);
+        yl = s.eff_all.data() + c * std::size_t(words);
+        yf = s.eff_fraction.data() + c * nzs;
+      }
+      // A column no free path enters (no neighbour voxel in its range with a free path) is
+      // hidden all through: its voxels pass on nothing and its candidates are not visible, so it
+      // is neither read nor looked at. (Exact rays never reach it: a walk to a voxel here meets
+      // an occupied voxel with a free path before, in a column that is read.)
+      if (origin_inside && (dx || dy)) {
+        Word entering = 0;
+        for (int w = zl >> 6; w <= (zh >> 6); ++w) entering |= (xa[w] | ya[w]) & rangeWord(zl, zh, w);
+        if (!entering) {
+          std::fill(ea, ea + words, Word(0));
+          std::fill(el, el + words, Word(0));
+          st.hidden_columns += std::size_t(zh - zl + 1);
+          continue;
+        }
+      }
+
       // Occupancy bits of the pass's range from the bricks (one byte per brick), and where the
       // column's values lie in them.
       const int kx = s.lo.k[0] + x, ky = s.lo.k[1] + y;
@@ -706,25 +740,7 @@ void GridViewGain::collect(const Vec3& position, std::span<const double> yaws,
       // from the origin along that axis. An occupied neighbour passes on nothing. Whether some
       // (any) or every (all) lattice path is free is decided for the whole column at once on bits;
       // the share of free paths is computed only where some but not every path is free.
-      Word* ea = s.eff_any.data() + col * std::size_t(words);
-      Word* el = s.eff_all.data() + col * std::size_t(words);
       float* ef = s.eff_fraction.data() + base;
-      const Word *xa = s.neutral_any.data(), *xl = s.neutral_all.data();
-      const Word *ya = xa, *yl = xl;
-      const float* xf = s.neutral_fraction.data();
-      const float* yf = xf;
-      if (dx) {
-        const std::size_t c = x > o[0] ? col - std::size_t(s.ny) : col + std::size_t(s.ny);
-        xa = s.eff_any.data() + c * std::size_t(words);
-        xl = s.eff_all.data() + c * std::size_t(words);
-        xf = s.eff_fraction.data() + c * nzs;
-      }
-      if (dy) {
-        const std::size_t c = y > o[1] ? col - 1 : col + 1;
-        ya = s.eff_any.data() + c * std::size_t(words);
-        yl = s.eff_all.data() + c * std::size_t(words);
-        yf = s.eff_fraction.data() + c * nzs;
-      }
       std::fill(own_any, own_any + words, Word(0));
       std::fill(own_all, own_all + words, Word(0));
       if (!origin_inside) {
@@ -827,6 +843,7 @@ void GridViewGain::collect(const Vec3& position, std::span<const double> yaws,
         st.cells += std::size_t(std::popcount(cand[w]));
         // A candidate whose cached value is 0 adds nothing whether it is visible or not.
         if (skip_zero) cand[w] &= worth[w];
+        if (origin_inside) cand[w] &= own_any[w];  // every path blocked: hidden
         worth_any |= cand[w];
       }
       if (!worth_any) continue;
@@ -986,8 +1003,7 @@ void GridViewGain::collect(const Vec3& position, std::span<const double> yaws,
       for (int w = 0; w < words; ++w) {
         Word m = cand_view[w] & cand[w];
         st.in_view += std::size_t(std::popcount(m));
-        if (origin_inside) {
-          m &= own_any[w];  // every path blocked: the line is too
+        if (origin_inside) {  // (candidates with every path blocked were dropped above)
           // Every path free: visible, with the full weight.
           for (Word sure = m & own_all[w]; sure; sure &= sure - 1) {
             const int z = 64 * w + std::countr_zero(sure);

@@ -122,6 +122,35 @@ TEST_F(GridGainTest, ExactRaysThroughClutterSeeExactlyTheReferenceVoxels) {
 // range make columns of more than 64 voxels, with plates above and below the viewpoints, so that
 // the upward and downward passes carry across words; exact mode must still see exactly the
 // reference's voxels.
+// Columns behind a wall as tall as the workspace are hidden all through: the pass skips them
+// without reading them (hidden_columns), and the voxels seen and the gains stay the reference's.
+TEST_F(GridGainTest, ColumnsNoFreePathEntersAreSkippedWithTheReferenceVoxels) {
+  std::vector<Eigen::Vector3f> endpoints;
+  for (int iy = -60; iy <= 60; ++iy)
+    for (int iz = -24; iz <= 24; ++iz) endpoints.emplace_back(2.2f, 0.1f * iy, 0.1f * iz);
+  insert(Vec3(0.05, 0.02, 0.03), endpoints);
+  insert(Vec3(-0.7, -0.9, 0.4), endpoints);
+  const Rig rig = rig4(0.0);
+  const GridViewGain fast(map_, rig, bircher_, workspace(), 0.0, kExact);
+  const ReferenceViewGain reference(map_, rig, bircher_, workspace());
+  const std::vector<double> yaws = yawSet(8);
+  for (const Vec3& p : {Vec3(0.13, 0.27, 0.31), Vec3(0.9, -0.4, -0.2)}) {
+    std::vector<VoxelKey> a, b;
+    fast.visibleVoxels(p, 0.0, {}, a);
+    EXPECT_GT(GridViewGain::lastStats().hidden_columns, 100u) << "position " << p.transpose();
+    reference.visibleVoxels(p, 0.0, {}, b);
+    ASSERT_GT(b.size(), 100u);
+    std::sort(b.begin(), b.end(),
+              [](const VoxelKey& x, const VoxelKey& y) { return x.packed() < y.packed(); });
+    EXPECT_EQ(a, b) << "position " << p.transpose();
+    std::vector<double> g(yaws.size()), r(yaws.size());
+    fast.evaluate(p, yaws, g, {});
+    EXPECT_GT(GridViewGain::lastStats().hidden_columns, 100u) << "position " << p.transpose();
+    reference.evaluate(p, yaws, r, {});
+    EXPECT_EQ(g, r) << "position " << p.transpose();  // Bircher: integer sums
+  }
+}
+
 TEST_F(GridGainTest, ColumnsLongerThanOneWordSeeExactlyTheReferenceVoxels) {
   std::vector<Eigen::Vector3f> endpoints;
   for (int i = 0; i < 14; ++i)
