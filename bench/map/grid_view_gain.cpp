@@ -5,6 +5,7 @@
 #include <atomic>
 #include <bit>
 #include <cmath>
+#include <cstring>
 #include <limits>
 #include <memory>
 #include <numbers>
@@ -16,6 +17,7 @@
 #include "map/voxel_walk.h"
 
 namespace nbv {
+
 namespace {
 
 constexpr int kBrickShift = kBlockShift;  // a brick is one map block
@@ -71,6 +73,14 @@ struct Brick {
     if (v == 0.0f) worth[std::size_t(at >> kBrickShift)] &= std::uint8_t(~(1u << (at & 7)));
   }
 };
+
+// The 8 floats of a byte's bits: 1 where a bit is set, else 0.
+const std::array<std::array<float, 8>, 256> kBitFloats = [] {
+  std::array<std::array<float, 8>, 256> t{};
+  for (int b = 0; b < 256; ++b)
+    for (int i = 0; i < 8; ++i) t[std::size_t(b)][std::size_t(i)] = float((b >> i) & 1);
+  return t;
+}();
 
 // A local column's voxels as bits (bit z & 63 of word z >> 6, z the local index).
 using Word = std::uint64_t;
@@ -416,7 +426,9 @@ void GridViewGain::collect(const Vec3& position, std::span<const double> yaws,
   s.ny = hi.k[1] - s.lo.k[1] + 1;
   s.nz = hi.k[2] - s.lo.k[2] + 1;
   const int n[3] = {s.nx, s.ny, s.nz};
-  const std::size_t cells = std::size_t(s.nx) * s.ny * s.nz;
+  // A column's floats at a stride of whole groups of 8 (the shares are written 8 at a time).
+  const std::size_t nzs = (std::size_t(s.nz) + 7) & ~std::size_t(7);
+  const std::size_t cells = std::size_t(s.nx) * s.ny * nzs;
   s.words = (s.nz + 63) / 64;
   const int words = s.words;
   const std::size_t column_words = std::size_t(s.nx) * s.ny * std::size_t(words);
@@ -431,7 +443,6 @@ void GridViewGain::collect(const Vec3& position, std::span<const double> yaws,
     s.eff_all.resize(column_words, 0);
     s.vis_mask.resize(column_words, 0);
   }
-  const std::size_t nzs = std::size_t(s.nz);
   s.own_fraction.assign(nzs, 0.0f);
   s.prefix.resize(nzs + 1);
   s.neutral_fraction.assign(nzs, 0.0f);
@@ -482,6 +493,12 @@ void GridViewGain::collect(const Vec3& position, std::span<const double> yaws,
   const double* zc = abs_centre[2].data();
   const double inv_res = 1.0 / res;
   const double* rz = rel[2].data();
+  // The squared height offsets of the grid's lowest and highest centres, and the first and last
+  // heights whose centres lie inside the workspace.
+  const double rz_lo2 = rz[0] * rz[0], rz_hi2 = rz[s.nz - 1] * rz[s.nz - 1];
+  int ws_lo = 0, ws_hi = s.nz - 1;
+  while (ws_lo < s.nz && !(zc[ws_lo] >= workspace_.min[2])) ++ws_lo;
+  while (ws_hi >= 0 && !(zc[ws_hi] <= workspace_.max[2])) --ws_hi;
 
   auto lineFree = [&](const Vec3& centre, const VoxelKey& target) {
     ++st.rays;
@@ -651,6 +668,9 @@ void GridViewGain::collect(const Vec3& position, std::span<const double> yaws,
         while (zl <= zh && rxy + rz[zl] * rz[zl] > pass2) ++zl;
         while (zh >= zl && rxy + rz[zh] * rz[zh] > pass2) --zh;
         if (zl > zh) continue;
+      } else if (rxy + rz_lo2 <= pass2 && rxy + rz_hi2 <= pass2) {
+        zl = 0;  // the whole column (|rz| is largest at an end): what the scan below finds
+        zh = s.nz - 1;
       } else {
         if (rxy + rz[oz] * rz[oz] > pass2) continue;
         while (zh + 1 < s.nz && rxy + rz[zh + 1] * rz[zh + 1] <= pass2) ++zh;
@@ -686,6 +706,7 @@ void GridViewGain::collect(const Vec3& position, std::span<const double> yaws,
         if (!entering) {
           std::fill(ea, ea + words, Word(0));
           std::fill(el, el + words, Word(0));
+          std::fill(s.eff_fraction.data() + base + zl, s.eff_fraction.data() + base + zh + 1, 0.0f);
           st.hidden_columns += std::size_t(zh - zl + 1);
           continue;
         }
@@ -803,24 +824,33 @@ void GridViewGain::collect(const Vec3& position, std::span<const double> yaws,
         // Shares of free paths where some but not every path is free, outward from the origin's
         // level (a voxel's share needs the one before it in the column).
         const float wx = float(dx), wy = float(dy);
-        auto share = [&](const Word* a, const Word* l, const float* f, int z) {
-          return testBit(l, z) ? 1.0f : (testBit(a, z) ? f[z] : 0.0f);
-        };
+        // A voxel's share as its successors read it: 1 where every path is free, 0 where none is
+        // (and where it is occupied), else the fraction, written below in pass order.
+        // Whole groups of 8 from a table (what lies outside [zl, zh] gets 0: no bit is set there).
+        for (int g = zl >> 3; g <= (zh >> 3); ++g)
+          std::memcpy(ef + 8 * g, kBitFloats[(el[g >> 3] >> ((8 * g) & 63)) & 0xFFu].data(),
+                      8 * sizeof(float));
+        // The voxel just computed and its share, kept in registers: the next one up (or down)
+        // reads it from there rather than through memory when it comes right after.
+        int last = -2;
+        float last_ef = 0.0f;
         auto fraction = [&](int z, int dz, int before) {
           const float inv = s.inverse[std::size_t(dx + dy + dz)];
-          const float prev = dz ? share(ea, el, ef, before) : 0.0f;
+          const float prev = !dz ? 0.0f : (before == last ? last_ef : ef[before]);
           // The term from the previous voxel of the column last, as the ray mode's thresholds
           // were measured with.
-          const float f = (wx * share(xa, xl, xf, z) + wy * share(ya, yl, yf, z)) * inv +
-                          float(dz) * inv * prev;
+          const float f = (wx * xf[z] + wy * yf[z]) * inv + float(dz) * inv * prev;
           own_f[z] = f;
-          ef[z] = testBit(occ, z) ? 0.0f : f;
+          last = z;
+          last_ef = testBit(occ, z) ? 0.0f : f;
+          ef[z] = last_ef;
         };
         for (int w = w_o; w <= (zh >> 6); ++w)
           for (Word m = own_any[w] & ~own_all[w] & rangeWord(oz, zh, w); m; m &= m - 1) {
             const int z = 64 * w + std::countr_zero(m);
             fraction(z, z - oz, z - 1);
           }
+        last = -2;
         for (int w = w_o; w >= (zl >> 6); --w)
           for (Word m = own_any[w] & ~own_all[w] & rangeWord(zl, oz - 1, w); m;) {
             const int top = 63 - std::countl_zero(m);
@@ -833,8 +863,13 @@ void GridViewGain::collect(const Vec3& position, std::span<const double> yaws,
       // Candidates: in range and in the workspace.
       if (!in_ws[0][std::size_t(x)] || !in_ws[1][std::size_t(y)]) continue;
       int cl = zl, ch = zh;
-      while (cl <= ch && !(rxy + rz[cl] * rz[cl] <= reach2 && zc[cl] >= workspace_.min[2])) ++cl;
-      while (ch >= cl && !(rxy + rz[ch] * rz[ch] <= reach2 && zc[ch] <= workspace_.max[2])) --ch;
+      if (rxy + rz[zl] * rz[zl] <= reach2 && rxy + rz[zh] * rz[zh] <= reach2) {
+        cl = std::max(zl, ws_lo);  // all of [zl, zh] in range: the workspace's heights decide
+        ch = std::min(zh, ws_hi);
+      } else {
+        while (cl <= ch && !(rxy + rz[cl] * rz[cl] <= reach2 && zc[cl] >= workspace_.min[2])) ++cl;
+        while (ch >= cl && !(rxy + rz[ch] * rz[ch] <= reach2 && zc[ch] <= workspace_.max[2])) --ch;
+      }
       if (cl > ch) continue;
       const bool soft = rxy >= soft_from2;
       Word worth_any = 0;
