@@ -66,11 +66,22 @@ struct Brick {
   std::array<std::uint8_t, kBrickSide * kBrickSide> worth;
   std::uint64_t filled = 0;   // map revision it was read at
   std::uint64_t checked = 0;  // BrickCache::epoch it was last checked against the map in
+  // Its place in the cache's column words (BrickCache::column_worth), when the cache has them:
+  // column (x & 7, y & 7) at dense + (x & 7) * row + (y & 7), bits shift to shift + 7.
+  std::uint64_t* dense = nullptr;
+  std::size_t row = 0;
+  int shift = 0;
 
   // Caches voxel `at`'s value ((column << 3) + (z & 7)); a 0 clears its `worth` bit.
   void store(int at, float v) {
     value[std::size_t(at)] = v;
-    if (v == 0.0f) worth[std::size_t(at >> kBrickShift)] &= std::uint8_t(~(1u << (at & 7)));
+    if (v == 0.0f) {
+      const int c = at >> kBrickShift;
+      worth[std::size_t(c)] &= std::uint8_t(~(1u << (at & 7)));
+      if (dense)
+        dense[std::size_t(c & 7) * row + std::size_t(c >> kBrickShift)] &=
+            ~(std::uint64_t(1) << (shift + (at & 7)));
+    }
   }
 };
 
@@ -126,6 +137,10 @@ struct BrickCache {
   std::vector<std::size_t> used;  // table entries set, for a cheap reset
   std::vector<std::unique_ptr<Brick>> pool;
   std::size_t pool_used = 0;
+  // When the table is at most 64 voxels tall: per voxel column of the table (x-major, bit
+  // z - base[2]), the occupancy and `worth` bits of its bricks, so that a column's bits are two
+  // words (valid for a brick once brickAt has checked it, as the brick itself).
+  std::vector<std::uint64_t> column_occ, column_worth;
 
   void reset() {
     for (std::size_t slot : used) table[slot] = -1;
@@ -273,6 +288,11 @@ void GridViewGain::collect(const Vec3& position, std::span<const double> yaws,
           n *= std::size_t(cache.dims[i]);
         }
         if (n <= kMaxTable) cache.table.assign(n, -1);
+        const std::size_t columns = std::size_t(cache.dims[0]) * cache.dims[1] * kBrickSide *
+                                    kBrickSide;
+        const bool dense = !cache.table.empty() && cache.dims[2] * kBrickSide <= 64;
+        cache.column_occ.assign(dense ? columns : 0, 0);
+        cache.column_worth.assign(dense ? columns : 0, 0);
       }
     }
     cache.owner = id_;
@@ -318,6 +338,21 @@ void GridViewGain::collect(const Vec3& position, std::span<const double> yaws,
       }
       brick.value.fill(std::numeric_limits<float>::quiet_NaN());
       brick.worth.fill(0xFF);
+      brick.dense = nullptr;
+      if (!cache.column_occ.empty()) {
+        const std::size_t row = std::size_t(cache.dims[1]) * kBrickSide;
+        const std::size_t at = std::size_t(x0 - cache.base[0]) * row + std::size_t(y0 - cache.base[1]);
+        brick.dense = cache.column_worth.data() + at;
+        brick.row = row;
+        brick.shift = z0 - cache.base[2];
+        const std::uint64_t clear = ~(std::uint64_t(0xFF) << brick.shift);
+        for (int c = 0; c < kBrickSide * kBrickSide; ++c) {
+          const std::size_t i = at + std::size_t(c & 7) * row + std::size_t(c >> kBrickShift);
+          cache.column_occ[i] = (cache.column_occ[i] & clear) |
+                                (std::uint64_t(brick.occupied[std::size_t(c)]) << brick.shift);
+          cache.column_worth[i] |= std::uint64_t(0xFF) << brick.shift;
+        }
+      }
       if (fresh) {
         index = std::int32_t(cache.pool_used++);
         cache.used.push_back(slot);
@@ -632,6 +667,10 @@ void GridViewGain::collect(const Vec3& position, std::span<const double> yaws,
                                 ? visibility_.soft_from * visibility_.soft_from
                                 : std::numeric_limits<double>::infinity();
   const int brick_z0 = s.lo.k[2] >> kBrickShift;
+  // The cache's column words serve when they cover the local grid's heights.
+  const bool dense_columns = !cache.column_occ.empty() && words == 1 && s.lo.k[2] >= cache.base[2];
+  const std::size_t dense_row = std::size_t(cache.dims[1]) * kBrickSide;
+  const int dense_shift = s.lo.k[2] - cache.base[2];
   const std::size_t n_bz = std::size_t((hi.k[2] >> kBrickShift) - brick_z0 + 1);
   s.column_bricks.assign(n_bz, nullptr);
   // The bricks of the last column's footprint (8 x 8 columns), per brick along z, once looked up.
@@ -724,7 +763,27 @@ void GridViewGain::collect(const Vec3& position, std::span<const double> yaws,
       Word* occ = s.occ_mask.data() + col * std::size_t(words);
       std::fill(occ, occ + words, Word(0));
       std::fill(worth, worth + words, Word(0));
-      for (int z = zl; z <= zh;) {
+      bool from_words = dense_columns;
+      if (from_words) {  // the bricks checked, then the column's two words
+        for (int bz = (s.lo.k[2] + zl) >> kBrickShift; bz <= ((s.lo.k[2] + zh) >> kBrickShift);
+             ++bz) {
+          const std::size_t i = std::size_t(bz - brick_z0);
+          if (!footprint_has[i]) {
+            footprint_brick[i] = brickAt(kx, ky, bz << kBrickShift);
+            footprint_has[i] = 1;
+          }
+          s.column_bricks[i] = footprint_brick[i];
+          from_words = from_words && footprint_brick[i];
+        }
+        if (from_words) {
+          const std::size_t i = std::size_t(kx - cache.base[0]) * dense_row +
+                                std::size_t(ky - cache.base[1]);
+          const Word range = rangeWord(zl, zh, 0);
+          occ[0] = (cache.column_occ[i] >> dense_shift) & range;
+          worth[0] = (cache.column_worth[i] >> dense_shift) & range;
+        }
+      }
+      for (int z = from_words ? zh + 1 : zl; z <= zh;) {
         const int kz = s.lo.k[2] + z;
         const int off = kz & (kBrickSide - 1);
         const int run = std::min(zh + 1 - z, kBrickSide - off);

@@ -25,7 +25,9 @@
 // tilted cameras get the exact test per voxel. The gain of a yaw is then the sum, per column, of
 // the visible voxels' values over the union of its cameras' intervals. Occupancy and per-voxel
 // gains are cached in 8^3 bricks (one per map block): the nodes of one planning step share most
-// voxels, and a brick is kept across map revisions until a scan changes its block. A brick also
+// voxels, and a brick is kept across map revisions until a scan changes its block. When the
+// workspace is at most 64 voxels tall the cache also keeps each voxel column's occupancy and
+// `worth` bits as two words, so a column's bits are two loads. A brick also
 // keeps a bit per voxel saying whether its cached value is 0 (under Bircher's gain every known
 // voxel): such voxels add nothing, so gain evaluation drops them from the candidates on bits, as
 // it drops candidates every lattice path to which is blocked (hidden for sure), and a column with
