@@ -523,8 +523,11 @@ void GridViewGain::collect(const Vec3& position, std::span<const double> yaws,
   }
   const double reach2 = reach * reach;
   // The pass covers a slightly larger ball than the candidates: every voxel a candidate's lattice
-  // paths or exact ray cross lies in it.
-  const double pass2 = (reach + res) * (reach + res);
+  // paths or exact ray cross lies in it. Such a voxel lies in the key box between the origin's
+  // voxel and the candidate's, so on each axis its centre is no farther from the position than
+  // the candidate's centre or half a voxel (the origin's centre): its squared distance is at most
+  // reach^2 + 3 (res / 2)^2 (with a relative margin for rounding).
+  const double pass2 = (reach2 + 0.75 * res * res) * (1.0 + 1e-9);
   const double* zc = abs_centre[2].data();
   const double inv_res = 1.0 / res;
   const double* rz = rel[2].data();
