@@ -211,6 +211,7 @@ struct GridViewGain::Scratch {
   std::vector<double> prefix;        // one column's running sums
   std::vector<Brick*> column_bricks;  // per brick along z: the current column's (null: not cached)
   std::vector<float> neutral_fraction;
+  std::vector<int> stair;  // per quadrant and |dx|: see collect()
   // Voxels visible but not valued yet.
   struct Pending {
     std::size_t cell;
@@ -692,6 +693,48 @@ void GridViewGain::collect(const Vec3& position, std::span<const double> yaws,
   float* own_f = s.own_fraction.data();
   const int w_o = oz >> 6;
 
+  // Columns no view can see a voxel of (by the azimuth gate: beyond kGateRadius, in a bin no
+  // view's wedge reaches) hold no candidates; the pass needs them only where they lie in the key
+  // box of a column that may hold one. Per quadrant q (x side qx, y side qy) and a = |dx|:
+  // stair[q][a] = the largest |dy| of a column in q with |dx| >= a that some view may see (-1:
+  // none). A column (a, b) is needed only if b <= stair[q][a] for a quadrant it lies in (a
+  // column on an axis lies in two); the others are neither read nor looked at.
+  const bool staircase = gated && origin_inside;
+  const int stair_n = std::max(s.nx, s.ny) + 1;
+  if (staircase) {
+    s.stair.assign(std::size_t(4 * stair_n), -1);
+    auto seen = [&](int x, int y, double rxy) {
+      if (rxy < kGateRadius * kGateRadius) return true;
+      const double az = fastAtan2(rel[1][std::size_t(y)], rel[0][std::size_t(x)]);
+      const int b = int((az + std::numbers::pi) * (kGateBins / (2.0 * std::numbers::pi)));
+      return (s.gate[std::size_t(std::clamp(b, 0, kGateBins - 1))] & all_views) != 0;
+    };
+    for (int q = 0; q < 4; ++q) {
+      const int sx = (q & 1) ? -1 : 1, sy = (q & 2) ? -1 : 1;
+      const int a_max = sx > 0 ? s.nx - 1 - o[0] : o[0], b_max = sy > 0 ? s.ny - 1 - o[1] : o[1];
+      int m = -1;
+      for (int a = a_max; a >= 0; --a) {
+        const int x = o[0] + sx * a;
+        const double rx2 = rel[0][std::size_t(x)] * rel[0][std::size_t(x)];
+        for (int b = b_max; b > m && rx2 <= pass2; --b) {
+          const int y = o[1] + sy * b;
+          const double rxy = rx2 + rel[1][std::size_t(y)] * rel[1][std::size_t(y)];
+          if (rxy <= pass2 && seen(x, y, rxy)) {
+            m = b;
+            break;
+          }
+        }
+        s.stair[std::size_t(q * stair_n + a)] = m;
+      }
+    }
+  }
+  auto needed = [&](int x, int y, int dx, int dy) {
+    const int* st_q = s.stair.data();
+    const bool xp = x >= o[0], xn = x <= o[0], yp = y >= o[1], yn = y <= o[1];
+    return (xp && yp && dy <= st_q[dx]) || (xn && yp && dy <= st_q[stair_n + dx]) ||
+           (xp && yn && dy <= st_q[2 * stair_n + dx]) || (xn && yn && dy <= st_q[3 * stair_n + dx]);
+  };
+
   for (int x : order[0]) {
     const int dx = std::abs(x - o[0]);
     const double rx2 = rel[0][std::size_t(x)] * rel[0][std::size_t(x)];
@@ -700,6 +743,10 @@ void GridViewGain::collect(const Vec3& position, std::span<const double> yaws,
       const int dy = std::abs(y - o[1]);
       const double rxy = rx2 + rel[1][std::size_t(y)] * rel[1][std::size_t(y)];
       if (rxy > pass2) continue;
+      if (staircase && !needed(x, y, dx, dy)) {
+        st.unseen_columns += 1;
+        continue;
+      }
       const std::size_t col = std::size_t(x) * std::size_t(s.ny) + std::size_t(y);
       const std::size_t base = col * nzs;
       // The pass's z range in this column: outward from the origin's level while inside the ball.

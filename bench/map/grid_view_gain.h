@@ -32,7 +32,10 @@
 // voxel): such voxels add nothing, so gain evaluation drops them from the candidates on bits, as
 // it drops candidates every lattice path to which is blocked (hidden for sure), and a column with
 // no other candidate skips the frustum and the counting (its visibility is still decided, for the
-// voxels behind it). A column no free path enters at all (hidden all through) is not even read.
+// voxels behind it). A column no free path enters at all (hidden all through) is not even read,
+// nor is a column that no view can see into (by the azimuth gate) and that lies in the key box of
+// no column some view may see into (for one yaw of the M3 rig: about the back quarter beyond a
+// few metres).
 //
 // Approximations: lines start at the body position rather than at each camera (the rig's cameras
 // sit centimetres from it). Voxels whose path fraction f is at or below 0.2 count as hidden, at or
@@ -88,7 +91,7 @@ struct GridVisibility {
 
 // Counters of the last evaluate() on this thread, for benchmarks and tests.
 struct GridViewGainStats {
-  std::size_t cells = 0;    // voxels in range and workspace (not counting hidden_columns)
+  std::size_t cells = 0;    // voxels in range and workspace (not counting skipped columns)
   std::size_t in_view = 0;  // of them, inside some yaw's frustum (evaluate(): of those whose
                             // cached value is not known to be 0 and some free path reaches)
   std::size_t rays = 0;     // exact rays cast
@@ -98,18 +101,19 @@ struct GridViewGainStats {
   std::size_t pass = 0;    // voxels the visibility pass decided (candidates and the voxels around)
   std::size_t shares = 0;  // of them, with some but not every lattice path free (share computed)
   std::size_t hidden_columns = 0;  // voxels of columns no free path enters (not read at all)
+  std::size_t unseen_columns = 0;  // columns no candidate needs, by azimuth (not read at all)
 
   GridViewGainStats& operator+=(const GridViewGainStats& o) {
     cells += o.cells, in_view += o.in_view, rays += o.rays, visible += o.visible;
     valued += o.valued, bricks_filled += o.bricks_filled, pass += o.pass, shares += o.shares;
-    hidden_columns += o.hidden_columns;
+    hidden_columns += o.hidden_columns, unseen_columns += o.unseen_columns;
     return *this;
   }
   // Each counter divided by `calls` (at least 1): the average per call.
   GridViewGainStats perCall(std::size_t calls) const {
     const std::size_t c = calls ? calls : 1;
     return {cells / c, in_view / c, rays / c, visible / c, valued / c, bricks_filled / c,
-            pass / c, shares / c, hidden_columns / c};
+            pass / c, shares / c, hidden_columns / c, unseen_columns / c};
   }
 };
 

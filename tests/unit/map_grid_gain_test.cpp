@@ -151,6 +151,34 @@ TEST_F(GridGainTest, ColumnsNoFreePathEntersAreSkippedWithTheReferenceVoxels) {
   }
 }
 
+// Level cameras leave azimuths no view reaches (front, left, right: the back and the gaps
+// between them): the pass skips the columns there that no seen column's key box holds
+// (unseen_columns), and the voxels seen and the gains stay the reference's.
+TEST_F(GridGainTest, ColumnsNoViewNeedsAreSkippedWithTheReferenceVoxels) {
+  buildScene();
+  const Rig rig = test::rig3(0.0, kRange);
+  const GridViewGain fast(map_, rig, bircher_, workspace(), 0.0, kExact);
+  const ReferenceViewGain reference(map_, rig, bircher_, workspace());
+  std::size_t unseen = 0;
+  for (const Vec3& p : positions())
+    for (double yaw : {0.0, 0.7, -2.4, 3.0, std::numbers::pi / 4}) {
+      std::vector<VoxelKey> a, b;
+      fast.visibleVoxels(p, yaw, {}, a);
+      unseen += GridViewGain::lastStats().unseen_columns;
+      reference.visibleVoxels(p, yaw, {}, b);
+      ASSERT_GT(b.size(), 100u);
+      std::sort(b.begin(), b.end(),
+                [](const VoxelKey& x, const VoxelKey& y) { return x.packed() < y.packed(); });
+      EXPECT_EQ(a, b) << "position " << p.transpose() << " yaw " << yaw;
+      const double yaws[1] = {yaw};
+      double g = 0.0, r = 0.0;
+      fast.evaluate(p, yaws, std::span<double>(&g, 1), {});
+      reference.evaluate(p, yaws, std::span<double>(&r, 1), {});
+      EXPECT_EQ(g, r) << "position " << p.transpose() << " yaw " << yaw;  // Bircher: integers
+    }
+  EXPECT_GT(unseen, 100u) << "the skip was hardly exercised";
+}
+
 TEST_F(GridGainTest, ColumnsLongerThanOneWordSeeExactlyTheReferenceVoxels) {
   std::vector<Eigen::Vector3f> endpoints;
   for (int i = 0; i < 14; ++i)
