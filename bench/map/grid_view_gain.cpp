@@ -96,6 +96,22 @@ const std::array<std::array<float, 8>, 256> kBitFloats = [] {
 // A local column's voxels as bits (bit z & 63 of word z >> 6, z the local index).
 using Word = std::uint64_t;
 constexpr Word bitAt(int z) { return Word(1) << (z & 63); }
+// Zeroes a column's words: a plain store for the usual one word (std::fill with a run-time length
+// becomes a call to memset).
+inline void clearWords(Word* p, int words) {
+  if (words == 1)
+    p[0] = 0;
+  else
+    std::fill(p, p + words, Word(0));
+}
+// Set bits of a word, inline (std::popcount is a library call without the popcnt instruction,
+// which the baseline x86-64 target lacks).
+inline int bitCount(Word w) {
+  w = w - ((w >> 1) & 0x5555555555555555ULL);
+  w = (w & 0x3333333333333333ULL) + ((w >> 2) & 0x3333333333333333ULL);
+  w = (w + (w >> 4)) & 0x0F0F0F0F0F0F0F0FULL;
+  return int((w * 0x0101010101010101ULL) >> 56);
+}
 bool testBit(const Word* m, int z) { return (m[z >> 6] >> (z & 63)) & 1u; }
 // The bits of [lo, hi] in word w.
 Word rangeWord(int lo, int hi, int w) {
@@ -679,7 +695,9 @@ void GridViewGain::collect(const Vec3& position, std::span<const double> yaws,
   s.column_bricks.assign(n_bz, nullptr);
   // The bricks of the last column's footprint (8 x 8 columns), per brick along z, once looked up.
   std::vector<Brick*> footprint_brick(n_bz, nullptr);
-  std::vector<std::uint8_t> footprint_has(n_bz, 0);
+  // footprint_at[bz] == footprint_id: footprint_brick[bz] is the current footprint's brick.
+  std::vector<int> footprint_at(n_bz, -1);
+  int footprint_id = -1;
   int footprint[2] = {-1, -1};
   // Candidate heights: centre inside the workspace and on the sample lattice.
   std::vector<Word> ws_z(std::size_t(words), 0);
@@ -793,8 +811,8 @@ void GridViewGain::collect(const Vec3& position, std::span<const double> yaws,
         Word entering = 0;
         for (int w = zl >> 6; w <= (zh >> 6); ++w) entering |= (xa[w] | ya[w]) & rangeWord(zl, zh, w);
         if (!entering) {
-          std::fill(ea, ea + words, Word(0));
-          std::fill(el, el + words, Word(0));
+          clearWords(ea, words);
+          clearWords(el, words);
           std::fill(s.eff_fraction.data() + base + zl, s.eff_fraction.data() + base + zh + 1, 0.0f);
           st.hidden_columns += std::size_t(zh - zl + 1);
           continue;
@@ -808,19 +826,19 @@ void GridViewGain::collect(const Vec3& position, std::span<const double> yaws,
       if ((kx >> kBrickShift) != footprint[0] || (ky >> kBrickShift) != footprint[1]) {
         footprint[0] = kx >> kBrickShift;
         footprint[1] = ky >> kBrickShift;
-        std::fill(footprint_has.begin(), footprint_has.end(), std::uint8_t(0));
+        ++footprint_id;
       }
       Word* occ = s.occ_mask.data() + col * std::size_t(words);
-      std::fill(occ, occ + words, Word(0));
-      std::fill(worth, worth + words, Word(0));
+      clearWords(occ, words);
+      clearWords(worth, words);
       bool from_words = dense_columns;
       if (from_words) {  // the bricks checked, then the column's two words
         for (int bz = (s.lo.k[2] + zl) >> kBrickShift; bz <= ((s.lo.k[2] + zh) >> kBrickShift);
              ++bz) {
           const std::size_t i = std::size_t(bz - brick_z0);
-          if (!footprint_has[i]) {
+          if (footprint_at[i] != footprint_id) {
             footprint_brick[i] = brickAt(kx, ky, bz << kBrickShift);
-            footprint_has[i] = 1;
+            footprint_at[i] = footprint_id;
           }
           s.column_bricks[i] = footprint_brick[i];
           from_words = from_words && footprint_brick[i];
@@ -838,9 +856,9 @@ void GridViewGain::collect(const Vec3& position, std::span<const double> yaws,
         const int off = kz & (kBrickSide - 1);
         const int run = std::min(zh + 1 - z, kBrickSide - off);
         const std::size_t bz = std::size_t((kz >> kBrickShift) - brick_z0);
-        if (!footprint_has[bz]) {  // the columns of one brick footprint share their bricks
+        if (footprint_at[bz] != footprint_id) {  // a brick footprint's columns share its bricks
           footprint_brick[bz] = brickAt(kx, ky, kz);
-          footprint_has[bz] = 1;
+          footprint_at[bz] = footprint_id;
         }
         Brick* b = footprint_brick[bz];
         s.column_bricks[bz] = b;
@@ -871,8 +889,8 @@ void GridViewGain::collect(const Vec3& position, std::span<const double> yaws,
       // (any) or every (all) lattice path is free is decided for the whole column at once on bits;
       // the share of free paths is computed only where some but not every path is free.
       float* ef = s.eff_fraction.data() + base;
-      std::fill(own_any, own_any + words, Word(0));
-      std::fill(own_all, own_all + words, Word(0));
+      clearWords(own_any, words);
+      clearWords(own_all, words);
       if (!origin_inside) {
         for (int w = 0; w < words; ++w) own_any[w] = own_all[w] = rangeWord(zl, zh, w);
       } else {
@@ -927,7 +945,7 @@ void GridViewGain::collect(const Vec3& position, std::span<const double> yaws,
         for (int w = 0; w < words; ++w) {
           ea[w] = own_any[w] & ~occ[w];
           el[w] = own_all[w] & ~occ[w];
-          st.shares += std::size_t(std::popcount(own_any[w] & ~own_all[w]));
+          st.shares += std::size_t(bitCount(own_any[w] & ~own_all[w]));
         }
         st.pass += std::size_t(zh - zl + 1);
         // Shares of free paths where some but not every path is free, outward from the origin's
@@ -984,7 +1002,7 @@ void GridViewGain::collect(const Vec3& position, std::span<const double> yaws,
       Word worth_any = 0;
       for (int w = 0; w < words; ++w) {
         cand[w] = rangeWord(cl, ch, w) & ws_z[std::size_t(w)];
-        st.cells += std::size_t(std::popcount(cand[w]));
+        st.cells += std::size_t(bitCount(cand[w]));
         // A candidate whose cached value is 0 adds nothing whether it is visible or not.
         if (skip_zero) cand[w] &= worth[w];
         if (origin_inside) cand[w] &= own_any[w];  // every path blocked: hidden
@@ -1104,7 +1122,7 @@ void GridViewGain::collect(const Vec3& position, std::span<const double> yaws,
         i = j;
       }
       column.iv1 = std::uint32_t(s.intervals.size());
-      std::fill(cand_view, cand_view + words, Word(0));
+      clearWords(cand_view, words);
       for (std::uint32_t i = column.iv0; i < column.iv1; ++i) {
         const Interval& iv = s.intervals[i];
         column.k0 = std::min(column.k0, iv.k0);
@@ -1117,7 +1135,7 @@ void GridViewGain::collect(const Vec3& position, std::span<const double> yaws,
       float* vis_value = s.vis_value.data() + base;
       std::fill(vis_value + column.k0, vis_value + column.k1 + 1, 0.0f);
       Word* vis = s.vis_mask.data() + col * std::size_t(words);
-      std::fill(vis, vis + words, Word(0));
+      clearWords(vis, words);
       // The candidate at z: its brick (null: not cached), its place there (Brick::store) and its
       // cached value (NaN while not valued). Read before visibility is decided: the load then
       // overlaps that work (about 2 % faster in plan_benchmark than reading it in count()).
@@ -1146,7 +1164,7 @@ void GridViewGain::collect(const Vec3& position, std::span<const double> yaws,
       };
       for (int w = 0; w < words; ++w) {
         Word m = cand_view[w] & cand[w];
-        st.in_view += std::size_t(std::popcount(m));
+        st.in_view += std::size_t(bitCount(m));
         if (origin_inside) {  // (candidates with every path blocked were dropped above)
           // Every path free: visible, with the full weight.
           for (Word sure = m & own_all[w]; sure; sure &= sure - 1) {
