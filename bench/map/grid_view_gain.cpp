@@ -228,6 +228,8 @@ struct GridViewGain::Scratch {
   std::vector<Brick*> column_bricks;  // per brick along z: the current column's (null: not cached)
   std::vector<float> neutral_fraction;
   std::vector<int> stair;  // per quadrant and |dx|: see collect()
+  std::vector<Brick*> footprint_brick;  // per brick footprint and brick along z: see collect()
+  std::vector<std::uint8_t> footprint_has;
   // Voxels visible but not valued yet.
   struct Pending {
     std::size_t cell;
@@ -693,12 +695,13 @@ void GridViewGain::collect(const Vec3& position, std::span<const double> yaws,
   const int dense_shift = s.lo.k[2] - cache.base[2];
   const std::size_t n_bz = std::size_t((hi.k[2] >> kBrickShift) - brick_z0 + 1);
   s.column_bricks.assign(n_bz, nullptr);
-  // The bricks of the last column's footprint (8 x 8 columns), per brick along z, once looked up.
-  std::vector<Brick*> footprint_brick(n_bz, nullptr);
-  // footprint_at[bz] == footprint_id: footprint_brick[bz] is the current footprint's brick.
-  std::vector<int> footprint_at(n_bz, -1);
-  int footprint_id = -1;
-  int footprint[2] = {-1, -1};
+  // The bricks of every brick footprint (8 x 8 columns) of the local grid, per brick along z, each
+  // looked up once per call (footprint_has) when a column of the footprint first needs it.
+  const int fp_x0 = s.lo.k[0] >> kBrickShift, fp_y0 = s.lo.k[1] >> kBrickShift;
+  const std::size_t fp_ny = std::size_t((hi.k[1] >> kBrickShift) - fp_y0 + 1);
+  const std::size_t fp_n = std::size_t((hi.k[0] >> kBrickShift) - fp_x0 + 1) * fp_ny * n_bz;
+  s.footprint_brick.assign(fp_n, nullptr);
+  s.footprint_has.assign(fp_n, 0);
   // Candidate heights: centre inside the workspace and on the sample lattice.
   std::vector<Word> ws_z(std::size_t(words), 0);
   for (int z = 0; z < s.nz; ++z)
@@ -823,11 +826,10 @@ void GridViewGain::collect(const Vec3& position, std::span<const double> yaws,
       // column's values lie in them.
       const int kx = s.lo.k[0] + x, ky = s.lo.k[1] + y;
       const int brick_column = brickColumn(kx, ky);
-      if ((kx >> kBrickShift) != footprint[0] || (ky >> kBrickShift) != footprint[1]) {
-        footprint[0] = kx >> kBrickShift;
-        footprint[1] = ky >> kBrickShift;
-        ++footprint_id;
-      }
+      const std::size_t fp = (std::size_t((kx >> kBrickShift) - fp_x0) * fp_ny +
+                              std::size_t((ky >> kBrickShift) - fp_y0)) * n_bz;
+      Brick** footprint_brick = s.footprint_brick.data() + fp;
+      std::uint8_t* footprint_has = s.footprint_has.data() + fp;
       Word* occ = s.occ_mask.data() + col * std::size_t(words);
       clearWords(occ, words);
       clearWords(worth, words);
@@ -836,9 +838,9 @@ void GridViewGain::collect(const Vec3& position, std::span<const double> yaws,
         for (int bz = (s.lo.k[2] + zl) >> kBrickShift; bz <= ((s.lo.k[2] + zh) >> kBrickShift);
              ++bz) {
           const std::size_t i = std::size_t(bz - brick_z0);
-          if (footprint_at[i] != footprint_id) {
+          if (!footprint_has[i]) {
             footprint_brick[i] = brickAt(kx, ky, bz << kBrickShift);
-            footprint_at[i] = footprint_id;
+            footprint_has[i] = 1;
           }
           s.column_bricks[i] = footprint_brick[i];
           from_words = from_words && footprint_brick[i];
@@ -856,9 +858,9 @@ void GridViewGain::collect(const Vec3& position, std::span<const double> yaws,
         const int off = kz & (kBrickSide - 1);
         const int run = std::min(zh + 1 - z, kBrickSide - off);
         const std::size_t bz = std::size_t((kz >> kBrickShift) - brick_z0);
-        if (footprint_at[bz] != footprint_id) {  // a brick footprint's columns share its bricks
+        if (!footprint_has[bz]) {  // a brick footprint's columns share its bricks
           footprint_brick[bz] = brickAt(kx, ky, kz);
-          footprint_at[bz] = footprint_id;
+          footprint_has[bz] = 1;
         }
         Brick* b = footprint_brick[bz];
         s.column_bricks[bz] = b;
