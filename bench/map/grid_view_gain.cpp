@@ -756,6 +756,10 @@ void GridViewGain::collect(const Vec3& position, std::span<const double> yaws,
            (xp && yn && dy <= st_q[2 * stair_n + dx]) || (xn && yn && dy <= st_q[3 * stair_n + dx]);
   };
 
+  // The pass's counters, kept locally (GridViewGainStats holds size_t, the same type as Word: its
+  // fields could alias the column words, so every update would make the words be read again).
+  std::size_t n_cells = 0, n_in_view = 0, n_visible = 0, n_pass = 0, n_shares = 0, n_hidden = 0,
+              n_unseen = 0;
   for (int x : order[0]) {
     const int dx = std::abs(x - o[0]);
     const double rx2 = rel[0][std::size_t(x)] * rel[0][std::size_t(x)];
@@ -765,7 +769,7 @@ void GridViewGain::collect(const Vec3& position, std::span<const double> yaws,
       const double rxy = rx2 + rel[1][std::size_t(y)] * rel[1][std::size_t(y)];
       if (rxy > pass2) continue;
       if (staircase && !needed(x, y, dx, dy)) {
-        st.unseen_columns += 1;
+        ++n_unseen;
         continue;
       }
       const std::size_t col = std::size_t(x) * std::size_t(s.ny) + std::size_t(y);
@@ -817,7 +821,7 @@ void GridViewGain::collect(const Vec3& position, std::span<const double> yaws,
           clearWords(ea, words);
           clearWords(el, words);
           std::fill(s.eff_fraction.data() + base + zl, s.eff_fraction.data() + base + zh + 1, 0.0f);
-          st.hidden_columns += std::size_t(zh - zl + 1);
+          n_hidden += std::size_t(zh - zl + 1);
           continue;
         }
       }
@@ -947,9 +951,9 @@ void GridViewGain::collect(const Vec3& position, std::span<const double> yaws,
         for (int w = 0; w < words; ++w) {
           ea[w] = own_any[w] & ~occ[w];
           el[w] = own_all[w] & ~occ[w];
-          st.shares += std::size_t(bitCount(own_any[w] & ~own_all[w]));
+          n_shares += std::size_t(bitCount(own_any[w] & ~own_all[w]));
         }
-        st.pass += std::size_t(zh - zl + 1);
+        n_pass += std::size_t(zh - zl + 1);
         // Shares of free paths where some but not every path is free, outward from the origin's
         // level (a voxel's share needs the one before it in the column).
         const float wx = float(dx), wy = float(dy);
@@ -1004,7 +1008,7 @@ void GridViewGain::collect(const Vec3& position, std::span<const double> yaws,
       Word worth_any = 0;
       for (int w = 0; w < words; ++w) {
         cand[w] = rangeWord(cl, ch, w) & ws_z[std::size_t(w)];
-        st.cells += std::size_t(bitCount(cand[w]));
+        n_cells += std::size_t(bitCount(cand[w]));
         // A candidate whose cached value is 0 adds nothing whether it is visible or not.
         if (skip_zero) cand[w] &= worth[w];
         if (origin_inside) cand[w] &= own_any[w];  // every path blocked: hidden
@@ -1155,7 +1159,7 @@ void GridViewGain::collect(const Vec3& position, std::span<const double> yaws,
       // A visible candidate: its bit, and its value times `weight`, or valued later (candidates
       // whose cached value is 0 were dropped with the `worth` bits).
       auto count = [&](int w, int z, const Cached& c, float weight) {
-        ++st.visible;
+        ++n_visible;
         vis[w] |= bitAt(z);
         vis_value[z] = c.value * weight;  // NaN while pending
         if (std::isnan(c.value))
@@ -1166,7 +1170,7 @@ void GridViewGain::collect(const Vec3& position, std::span<const double> yaws,
       };
       for (int w = 0; w < words; ++w) {
         Word m = cand_view[w] & cand[w];
-        st.in_view += std::size_t(bitCount(m));
+        n_in_view += std::size_t(bitCount(m));
         if (origin_inside) {  // (candidates with every path blocked were dropped above)
           // Every path free: visible, with the full weight.
           for (Word sure = m & own_all[w]; sure; sure &= sure - 1) {
@@ -1201,6 +1205,13 @@ void GridViewGain::collect(const Vec3& position, std::span<const double> yaws,
       }
     }
   }
+  st.cells += n_cells;
+  st.in_view += n_in_view;
+  st.visible += n_visible;
+  st.pass += n_pass;
+  st.shares += n_shares;
+  st.hidden_columns += n_hidden;
+  st.unseen_columns += n_unseen;
 }
 
 void GridViewGain::valuePending(Scratch& s) const {
