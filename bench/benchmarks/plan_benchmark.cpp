@@ -10,8 +10,8 @@
 //   ratio plan_grid_vs_grid_rays <grid-with-rays plan time / grid plan time> (and _8m),
 //   ratio plan_grid_vs_reference <reference-evaluator plan time / grid plan time>.
 // Then the planning step in an episode of the loop (benchmark_episode.h: the maps of a real run,
-// the caches as the loop leaves them, the remaining branch re-inserted), run.yaml's planner (tree of
-// at least 30 nodes, gain range 15 m): from the start pose, `warm` iterations run, then the next
+// the caches as the loop leaves them, the remaining branch re-inserted), run.yaml's planner (tree
+// of at least 30 nodes, gain range 15 m): from the start pose, `warm` iterations run, then the next
 // ones timed (CPU time of the planning thread), for uniform yaw with Bircher's gain (run.yaml's
 // defaults), uniform with the semantic gain (vessel_bias) and greedy_quantized over 8 yaws with the
 // semantic gain, every gain evaluated on the planning thread (one core); run.yaml's defaults once
@@ -50,7 +50,7 @@ const double kRunGainRange = bench_episode::runSettings().gain_range;  // scenes
 
 using bench_timing::threadCpuSeconds;
 
-// A collision checker that times the calls it passes on (view gains: bench_episode::MeteredViewGain).
+// A collision checker that times the calls it passes on (gains: bench_episode::MeteredViewGain).
 struct TimedCollision : CollisionChecker {
   const CollisionChecker& inner;
   mutable double seconds = 0.0;
@@ -266,8 +266,7 @@ int main(int argc, char** argv) {
                                std::to_string(std::thread::hardware_concurrency()) + " cores";
   nbv::printLoop(threaded.c_str(), nbv::loopPlans(modes[0], warm, timed, false, true), warm);
   if (!with_reference) return 0;
-  const nbv::bench_episode::Phases loop_ref =
-      nbv::loopPlans(modes[0], warm, quick ? 3 : 6, true);
+  const nbv::bench_episode::Phases loop_ref = nbv::loopPlans(modes[0], warm, quick ? 3 : 6, true);
   nbv::printLoop("uniform yaw, bircher (run.yaml), reference evaluator", loop_ref, warm);
   std::printf("ratio plan_loop_vs_reference %.2f\n",
               nbv::bench_episode::median(loop_ref.plan_cpu) / run_default);

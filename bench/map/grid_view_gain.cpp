@@ -17,7 +17,6 @@
 #include "map/voxel_walk.h"
 
 namespace nbv {
-
 namespace {
 
 constexpr int kBrickShift = kBlockShift;  // a brick is one map block
@@ -222,12 +221,12 @@ struct GridViewGain::Scratch {
   std::vector<std::uint64_t> gate;    // per azimuth bin, the views that may see it
   std::vector<std::uint64_t> inside;  // of them, those whose side planes it lies well inside
   std::vector<float> own_fraction;
-  // One column's words: candidates, those some yaw sees, and those whose value is not known to be 0.
+  // One column's words: candidates, those some yaw sees, those whose value may not be 0.
   std::vector<Word> own_any, own_all, neutral_any, neutral_all, cand, cand_view, worth;
-  std::vector<double> prefix;        // one column's running sums
+  std::vector<double> prefix;         // one column's running sums
   std::vector<Brick*> column_bricks;  // per brick along z: the current column's (null: not cached)
   std::vector<float> neutral_fraction;
-  std::vector<int> stair;  // per quadrant and |dx|: see collect()
+  std::vector<int> stair;               // per quadrant and |dx|: see collect()
   std::vector<Brick*> footprint_brick;  // per brick footprint and brick along z: see collect()
   std::vector<std::uint8_t> footprint_has;
   // Voxels visible but not valued yet.
@@ -307,8 +306,8 @@ void GridViewGain::collect(const Vec3& position, std::span<const double> yaws,
           n *= std::size_t(cache.dims[i]);
         }
         if (n <= kMaxTable) cache.table.assign(n, -1);
-        const std::size_t columns = std::size_t(cache.dims[0]) * cache.dims[1] * kBrickSide *
-                                    kBrickSide;
+        const std::size_t columns =
+            std::size_t(cache.dims[0]) * cache.dims[1] * kBrickSide * kBrickSide;
         const bool dense = !cache.table.empty() && cache.dims[2] * kBrickSide <= 64;
         cache.column_occ.assign(dense ? columns : 0, 0);
         cache.column_worth.assign(dense ? columns : 0, 0);
@@ -360,7 +359,8 @@ void GridViewGain::collect(const Vec3& position, std::span<const double> yaws,
       brick.dense = nullptr;
       if (!cache.column_occ.empty()) {
         const std::size_t row = std::size_t(cache.dims[1]) * kBrickSide;
-        const std::size_t at = std::size_t(x0 - cache.base[0]) * row + std::size_t(y0 - cache.base[1]);
+        const std::size_t at =
+            std::size_t(x0 - cache.base[0]) * row + std::size_t(y0 - cache.base[1]);
         brick.dense = cache.column_worth.data() + at;
         brick.row = row;
         brick.shift = z0 - cache.base[2];
@@ -816,7 +816,8 @@ void GridViewGain::collect(const Vec3& position, std::span<const double> yaws,
       // an occupied voxel with a free path before, in a column that is read.)
       if (origin_inside && (dx || dy)) {
         Word entering = 0;
-        for (int w = zl >> 6; w <= (zh >> 6); ++w) entering |= (xa[w] | ya[w]) & rangeWord(zl, zh, w);
+        for (int w = zl >> 6; w <= (zh >> 6); ++w)
+          entering |= (xa[w] | ya[w]) & rangeWord(zl, zh, w);
         if (!entering) {
           clearWords(ea, words);
           clearWords(el, words);
@@ -831,7 +832,8 @@ void GridViewGain::collect(const Vec3& position, std::span<const double> yaws,
       const int kx = s.lo.k[0] + x, ky = s.lo.k[1] + y;
       const int brick_column = brickColumn(kx, ky);
       const std::size_t fp = (std::size_t((kx >> kBrickShift) - fp_x0) * fp_ny +
-                              std::size_t((ky >> kBrickShift) - fp_y0)) * n_bz;
+                              std::size_t((ky >> kBrickShift) - fp_y0)) *
+                             n_bz;
       Brick** footprint_brick = s.footprint_brick.data() + fp;
       std::uint8_t* footprint_has = s.footprint_has.data() + fp;
       Word* occ = s.occ_mask.data() + col * std::size_t(words);
@@ -850,8 +852,8 @@ void GridViewGain::collect(const Vec3& position, std::span<const double> yaws,
           from_words = from_words && footprint_brick[i];
         }
         if (from_words) {
-          const std::size_t i = std::size_t(kx - cache.base[0]) * dense_row +
-                                std::size_t(ky - cache.base[1]);
+          const std::size_t i =
+              std::size_t(kx - cache.base[0]) * dense_row + std::size_t(ky - cache.base[1]);
           const Word range = rangeWord(zl, zh, 0);
           occ[0] = (cache.column_occ[i] >> dense_shift) & range;
           worth[0] = (cache.column_worth[i] >> dense_shift) & range;
@@ -1154,7 +1156,8 @@ void GridViewGain::collect(const Vec3& position, std::span<const double> yaws,
         const int kz = s.lo.k[2] + z;
         Brick* b = s.column_bricks[std::size_t((kz >> kBrickShift) - brick_z0)];
         const int at = (brick_column << kBrickShift) + (kz & (kBrickSide - 1));
-        return Cached{b, at, b ? b->value[std::size_t(at)] : std::numeric_limits<float>::quiet_NaN()};
+        return Cached{b, at,
+                      b ? b->value[std::size_t(at)] : std::numeric_limits<float>::quiet_NaN()};
       };
       // A visible candidate: its bit, and its value times `weight`, or valued later (candidates
       // whose cached value is 0 were dropped with the `worth` bits).

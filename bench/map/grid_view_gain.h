@@ -112,8 +112,8 @@ struct GridViewGainStats {
   // Each counter divided by `calls` (at least 1): the average per call.
   GridViewGainStats perCall(std::size_t calls) const {
     const std::size_t c = calls ? calls : 1;
-    return {cells / c, in_view / c, rays / c, visible / c, valued / c, bricks_filled / c,
-            pass / c, shares / c, hidden_columns / c, unseen_columns / c};
+    return {cells / c,         in_view / c, rays / c,   visible / c,        valued / c,
+            bricks_filled / c, pass / c,    shares / c, hidden_columns / c, unseen_columns / c};
   }
 };
 

@@ -15,11 +15,11 @@
 
 #include "gain_map_fixture.h"
 #include "map/grid_view_gain.h"
-#include "map/panorama_view_gain.h"
-#include "map/view_gain.h"
 #include "map/map_collision.h"
+#include "map/panorama_view_gain.h"
 #include "map/reference_view_gain.h"
 #include "map/semantic_map.h"
+#include "map/view_gain.h"
 #include "map_test_scenes.h"
 #include "plugins/gains/bircher/bircher_gain.h"
 #include "plugins/gains/entropy/entropy_gain.h"
@@ -619,12 +619,13 @@ TEST_F(GridGainTest, EveryEvaluatorsBatchGivesItsOneByOneGains) {
   std::vector<Vec3> points;
   for (int i = 0; i < 24; ++i)
     points.push_back(Vec3(-1.5 + 0.13 * i, 1.2 - 0.11 * i, -0.6 + 0.05 * i));
-  for (const ViewGain* view : std::initializer_list<const ViewGain*>{&grid, &reference, &panorama,
-                                                                    &pixel_rays}) {
+  for (const ViewGain* view :
+       std::initializer_list<const ViewGain*>{&grid, &reference, &panorama, &pixel_rays}) {
     std::vector<double> batched(points.size() * yaws.size()), single(batched.size());
     std::vector<ViewQuery> queries;
     for (std::size_t i = 0; i < points.size(); ++i)
-      queries.push_back({points[i], yaws, std::span<double>(&batched[i * yaws.size()], yaws.size())});
+      queries.push_back(
+          {points[i], yaws, std::span<double>(&batched[i * yaws.size()], yaws.size())});
     view->evaluateBatch(queries, {});
     for (std::size_t i = 0; i < points.size(); ++i)
       view->evaluate(points[i], yaws, std::span<double>(&single[i * yaws.size()], yaws.size()), {});
