@@ -56,30 +56,26 @@ int brickColumn(int x, int y) {
   return (x & m) | ((y & m) << kBrickShift);
 }
 
-// Occupancy and gain values of 8^3 voxels (one map block), read from the map when first needed
-// and again only after a scan changed the block.
+// Gain values of 8^3 voxels (one map block), read from the map when first needed and again only
+// after a scan changed the block; its occupancy and `worth` bits live in the cache's column words
+// (BrickCache::column_occ, column_worth).
 struct Brick {
-  std::array<std::uint8_t, kBrickSide * kBrickSide> occupied;  // per column, bit z & 7
-  std::array<float, kBrickVoxels> value;                       // NaN until valued
-  // Per column, bit z & 7: the value is not known to be 0 (not valued yet, or non-zero).
-  std::array<std::uint8_t, kBrickSide * kBrickSide> worth;
-  std::uint64_t filled = 0;   // map revision it was read at
+  std::array<float, kBrickVoxels> value;  // NaN until valued
+  std::uint64_t filled = 0;               // map revision it was read at
   std::uint64_t checked = 0;  // BrickCache::epoch it was last checked against the map in
-  // Its place in the cache's column words (BrickCache::column_worth), when the cache has them:
-  // column (x & 7, y & 7) at dense + (x & 7) * row + (y & 7), bits shift to shift + 7.
-  std::uint64_t* dense = nullptr;
-  std::size_t row = 0;
-  int shift = 0;
+  // Its `worth` bits: column (x & 7, y & 7) in word worth + (x & 7) * x_stride + (y & 7) *
+  // y_stride, bits bit to bit + 7.
+  std::uint64_t* worth = nullptr;
+  std::size_t x_stride = 0, y_stride = 0;
+  int bit = 0;
 
   // Caches voxel `at`'s value ((column << 3) + (z & 7)); a 0 clears its `worth` bit.
   void store(int at, float v) {
     value[std::size_t(at)] = v;
     if (v == 0.0f) {
       const int c = at >> kBrickShift;
-      worth[std::size_t(c)] &= std::uint8_t(~(1u << (at & 7)));
-      if (dense)
-        dense[std::size_t(c & 7) * row + std::size_t(c >> kBrickShift)] &=
-            ~(std::uint64_t(1) << (shift + (at & 7)));
+      worth[std::size_t(c & 7) * x_stride + std::size_t(c >> kBrickShift) * y_stride] &=
+          ~(std::uint64_t(1) << (bit + (at & 7)));
     }
   }
 };
@@ -152,10 +148,17 @@ struct BrickCache {
   std::vector<std::size_t> used;  // table entries set, for a cheap reset
   std::vector<std::unique_ptr<Brick>> pool;
   std::size_t pool_used = 0;
-  // When the table is at most 64 voxels tall: per voxel column of the table (x-major, bit
-  // z - base[2]), the occupancy and `worth` bits of its bricks, so that a column's bits are two
-  // words (valid for a brick once brickAt has checked it, as the brick itself).
+  // Per voxel column of the table (x-major, `column_words` words each, bit z - base[2]): the
+  // occupancy bits of its bricks, and their `worth` bits (the value is not known to be 0: not
+  // valued yet, or non-zero). Valid for a brick once brickAt has checked it.
+  int column_words = 0;
   std::vector<std::uint64_t> column_occ, column_worth;
+  // The first word of voxel column (x, y) (keys inside the table).
+  std::size_t columnAt(int x, int y) const {
+    return (std::size_t(x - base[0]) * std::size_t(dims[1]) * kBrickSide +
+            std::size_t(y - base[1])) *
+           std::size_t(column_words);
+  }
 
   void reset() {
     for (std::size_t slot : used) table[slot] = -1;
@@ -306,11 +309,13 @@ void GridViewGain::collect(const Vec3& position, std::span<const double> yaws,
           n *= std::size_t(cache.dims[i]);
         }
         if (n <= kMaxTable) cache.table.assign(n, -1);
-        const std::size_t columns =
-            std::size_t(cache.dims[0]) * cache.dims[1] * kBrickSide * kBrickSide;
-        const bool dense = !cache.table.empty() && cache.dims[2] * kBrickSide <= 64;
-        cache.column_occ.assign(dense ? columns : 0, 0);
-        cache.column_worth.assign(dense ? columns : 0, 0);
+        cache.column_words = (cache.dims[2] * kBrickSide + 63) / 64;
+        const std::size_t words = cache.table.empty()
+                                      ? 0
+                                      : std::size_t(cache.dims[0]) * cache.dims[1] * kBrickSide *
+                                            kBrickSide * std::size_t(cache.column_words);
+        cache.column_occ.assign(words, 0);
+        cache.column_worth.assign(words, 0);
       }
     }
     cache.owner = id_;
@@ -347,30 +352,27 @@ void GridViewGain::collect(const Vec3& position, std::span<const double> yaws,
       brick.checked = cache.epoch;
       if (!fresh && block.changed() <= brick.filled) return &brick;  // still valid
       brick.filled = map_.revision();
-      brick.occupied.fill(0);
+      std::array<std::uint8_t, kBrickSide * kBrickSide> occupied{};  // per column, bit z & 7
       for (int v = 0; v < kBrickVoxels; ++v) {
         const VoxelKey k{{std::uint16_t(x0 + (v & 7)), std::uint16_t(y0 + ((v >> 3) & 7)),
                           std::uint16_t(z0 + (v >> 6))}};
         if (block.occupancy(k) == Occupancy::kOccupied)
-          brick.occupied[std::size_t(v & 63)] |= std::uint8_t(1u << (v >> 6));
+          occupied[std::size_t(v & 63)] |= std::uint8_t(1u << (v >> 6));
       }
       brick.value.fill(std::numeric_limits<float>::quiet_NaN());
-      brick.worth.fill(0xFF);
-      brick.dense = nullptr;
-      if (!cache.column_occ.empty()) {
-        const std::size_t row = std::size_t(cache.dims[1]) * kBrickSide;
-        const std::size_t at =
-            std::size_t(x0 - cache.base[0]) * row + std::size_t(y0 - cache.base[1]);
-        brick.dense = cache.column_worth.data() + at;
-        brick.row = row;
-        brick.shift = z0 - cache.base[2];
-        const std::uint64_t clear = ~(std::uint64_t(0xFF) << brick.shift);
-        for (int c = 0; c < kBrickSide * kBrickSide; ++c) {
-          const std::size_t i = at + std::size_t(c & 7) * row + std::size_t(c >> kBrickShift);
-          cache.column_occ[i] = (cache.column_occ[i] & clear) |
-                                (std::uint64_t(brick.occupied[std::size_t(c)]) << brick.shift);
-          cache.column_worth[i] |= std::uint64_t(0xFF) << brick.shift;
-        }
+      // Its 8 bits of each of its 64 columns: occupancy as read, every value unknown (worth).
+      const std::size_t first = cache.columnAt(x0, y0) + std::size_t((z0 - cache.base[2]) >> 6);
+      brick.worth = cache.column_worth.data() + first;
+      brick.y_stride = std::size_t(cache.column_words);
+      brick.x_stride = std::size_t(cache.dims[1]) * kBrickSide * brick.y_stride;
+      brick.bit = (z0 - cache.base[2]) & 63;
+      const std::uint64_t byte = std::uint64_t(0xFF) << brick.bit;
+      for (int c = 0; c < kBrickSide * kBrickSide; ++c) {
+        const std::size_t i = first + std::size_t(c & 7) * brick.x_stride +
+                              std::size_t(c >> kBrickShift) * brick.y_stride;
+        cache.column_occ[i] =
+            (cache.column_occ[i] & ~byte) | (std::uint64_t(occupied[std::size_t(c)]) << brick.bit);
+        cache.column_worth[i] |= byte;
       }
       if (fresh) {
         index = std::int32_t(cache.pool_used++);
@@ -381,8 +383,11 @@ void GridViewGain::collect(const Vec3& position, std::span<const double> yaws,
     return cache.pool[std::size_t(index)].get();
   };
   auto occupiedKey = [&](const VoxelKey& k) {
-    if (Brick* b = brickAt(k.k[0], k.k[1], k.k[2]))
-      return ((b->occupied[std::size_t(brickColumn(k.k[0], k.k[1]))] >> (k.k[2] & 7)) & 1u) != 0;
+    if (brickAt(k.k[0], k.k[1], k.k[2])) {
+      const int z = k.k[2] - cache.base[2];
+      return ((cache.column_occ[cache.columnAt(k.k[0], k.k[1]) + std::size_t(z >> 6)] >> (z & 63)) &
+              1u) != 0;
+    }
     return occupiedAt(k);
   };
 
@@ -689,10 +694,9 @@ void GridViewGain::collect(const Vec3& position, std::span<const double> yaws,
                                 ? visibility_.soft_from * visibility_.soft_from
                                 : std::numeric_limits<double>::infinity();
   const int brick_z0 = s.lo.k[2] >> kBrickShift;
-  // The cache's column words serve when they cover the local grid's heights.
-  const bool dense_columns = !cache.column_occ.empty() && words == 1 && s.lo.k[2] >= cache.base[2];
-  const std::size_t dense_row = std::size_t(cache.dims[1]) * kBrickSide;
-  const int dense_shift = s.lo.k[2] - cache.base[2];
+  // Where the local grid's heights start in the cache's column words (the grid lies inside the
+  // brick table whenever there is one).
+  const int grid_shift = s.lo.k[2] - cache.base[2];
   const std::size_t n_bz = std::size_t((hi.k[2] >> kBrickShift) - brick_z0 + 1);
   s.column_bricks.assign(n_bz, nullptr);
   // The bricks of every brick footprint (8 x 8 columns) of the local grid, per brick along z, each
@@ -720,15 +724,18 @@ void GridViewGain::collect(const Vec3& position, std::span<const double> yaws,
   // stair[q][a] = the largest |dy| of a column in q with |dx| >= a that some view may see (-1:
   // none). A column (a, b) is needed only if b <= stair[q][a] for a quadrant it lies in (a
   // column on an axis lies in two); the others are neither read nor looked at.
+  // The azimuth-gate bin of column (x, y) (for columns at least kGateRadius from the body).
+  auto gateBin = [&](int x, int y) {
+    const double az = fastAtan2(rel[1][std::size_t(y)], rel[0][std::size_t(x)]);
+    const int b = int((az + std::numbers::pi) * (kGateBins / (2.0 * std::numbers::pi)));
+    return std::size_t(std::clamp(b, 0, kGateBins - 1));
+  };
   const bool staircase = gated && origin_inside;
   const int stair_n = std::max(s.nx, s.ny) + 1;
   if (staircase) {
     s.stair.assign(std::size_t(4 * stair_n), -1);
     auto seen = [&](int x, int y, double rxy) {
-      if (rxy < kGateRadius * kGateRadius) return true;
-      const double az = fastAtan2(rel[1][std::size_t(y)], rel[0][std::size_t(x)]);
-      const int b = int((az + std::numbers::pi) * (kGateBins / (2.0 * std::numbers::pi)));
-      return (s.gate[std::size_t(std::clamp(b, 0, kGateBins - 1))] & all_views) != 0;
+      return rxy < kGateRadius * kGateRadius || (s.gate[gateBin(x, y)] & all_views) != 0;
     };
     for (int q = 0; q < 4; ++q) {
       const int sx = (q & 1) ? -1 : 1, sy = (q & 2) ? -1 : 1;
@@ -827,8 +834,9 @@ void GridViewGain::collect(const Vec3& position, std::span<const double> yaws,
         }
       }
 
-      // Occupancy bits of the pass's range from the bricks (one byte per brick), and where the
-      // column's values lie in them.
+      // The column's bricks (each checked against the map once per call), where its values lie
+      // in them, and its occupancy and worth bits over the pass's range: from the cache's column
+      // words, or from the map where there are no bricks (no brick table).
       const int kx = s.lo.k[0] + x, ky = s.lo.k[1] + y;
       const int brick_column = brickColumn(kx, ky);
       const std::size_t fp = (std::size_t((kx >> kBrickShift) - fp_x0) * fp_ny +
@@ -836,59 +844,42 @@ void GridViewGain::collect(const Vec3& position, std::span<const double> yaws,
                              n_bz;
       Brick** footprint_brick = s.footprint_brick.data() + fp;
       std::uint8_t* footprint_has = s.footprint_has.data() + fp;
-      Word* occ = s.occ_mask.data() + col * std::size_t(words);
-      clearWords(occ, words);
-      clearWords(worth, words);
-      bool from_words = dense_columns;
-      if (from_words) {  // the bricks checked, then the column's two words
-        for (int bz = (s.lo.k[2] + zl) >> kBrickShift; bz <= ((s.lo.k[2] + zh) >> kBrickShift);
-             ++bz) {
-          const std::size_t i = std::size_t(bz - brick_z0);
-          if (!footprint_has[i]) {
-            footprint_brick[i] = brickAt(kx, ky, bz << kBrickShift);
-            footprint_has[i] = 1;
-          }
-          s.column_bricks[i] = footprint_brick[i];
-          from_words = from_words && footprint_brick[i];
+      bool bricked = true;
+      for (int kz = s.lo.k[2] + zl; kz <= ((s.lo.k[2] + zh) | (kBrickSide - 1)); kz += kBrickSide) {
+        const std::size_t i = std::size_t((kz >> kBrickShift) - brick_z0);
+        if (!footprint_has[i]) {  // a brick footprint's columns share its bricks
+          footprint_brick[i] = brickAt(kx, ky, kz);
+          footprint_has[i] = 1;
         }
-        if (from_words) {
-          const std::size_t i =
-              std::size_t(kx - cache.base[0]) * dense_row + std::size_t(ky - cache.base[1]);
-          const Word range = rangeWord(zl, zh, 0);
-          occ[0] = (cache.column_occ[i] >> dense_shift) & range;
-          worth[0] = (cache.column_worth[i] >> dense_shift) & range;
-        }
+        s.column_bricks[i] = footprint_brick[i];
+        bricked = bricked && footprint_brick[i];
       }
-      for (int z = from_words ? zh + 1 : zl; z <= zh;) {
-        const int kz = s.lo.k[2] + z;
-        const int off = kz & (kBrickSide - 1);
-        const int run = std::min(zh + 1 - z, kBrickSide - off);
-        const std::size_t bz = std::size_t((kz >> kBrickShift) - brick_z0);
-        if (!footprint_has[bz]) {  // a brick footprint's columns share its bricks
-          footprint_brick[bz] = brickAt(kx, ky, kz);
-          footprint_has[bz] = 1;
+      Word* occ = s.occ_mask.data() + col * std::size_t(words);
+      if (bricked) {
+        const std::size_t first = cache.columnAt(kx, ky);
+        const int cw = cache.column_words;
+        for (int w = 0; w < words; ++w) {
+          // Local bit z is bit z + grid_shift of the column words.
+          const int g = grid_shift + 64 * w, gw = g >> 6, off = g & 63;
+          Word o_w = cache.column_occ[first + std::size_t(gw)] >> off;
+          Word v_w = cache.column_worth[first + std::size_t(gw)] >> off;
+          if (off && gw + 1 < cw) {
+            o_w |= cache.column_occ[first + std::size_t(gw) + 1] << (64 - off);
+            v_w |= cache.column_worth[first + std::size_t(gw) + 1] << (64 - off);
+          }
+          const Word range = rangeWord(zl, zh, w);
+          occ[w] = o_w & range;
+          worth[w] = v_w & range;
         }
-        Brick* b = footprint_brick[bz];
-        s.column_bricks[bz] = b;
-        unsigned bits = 0, worth_bits = 0xFFu;
-        if (b) {
-          bits = unsigned(b->occupied[std::size_t(brick_column)]) >> off;
-          worth_bits = unsigned(b->worth[std::size_t(brick_column)]) >> off;
-        } else {
-          for (int r = 0; r < run; ++r)
-            bits |= unsigned(occupiedKey(
-                        VoxelKey{{std::uint16_t(kx), std::uint16_t(ky), std::uint16_t(kz + r)}}))
-                    << r;
+      } else {
+        for (int w = 0; w < words; ++w) {
+          occ[w] = 0;
+          worth[w] = rangeWord(zl, zh, w);  // nothing valued yet
         }
-        const unsigned run_mask = (1u << run) - 1u;
-        const Word w = Word(bits & run_mask), v = Word(worth_bits & run_mask);
-        occ[z >> 6] |= w << (z & 63);
-        worth[z >> 6] |= v << (z & 63);
-        if ((z & 63) + run > 64) {
-          occ[(z >> 6) + 1] |= w >> (64 - (z & 63));
-          worth[(z >> 6) + 1] |= v >> (64 - (z & 63));
-        }
-        z += run;
+        for (int z = zl; z <= zh; ++z)
+          if (occupiedAt(
+                  VoxelKey{{std::uint16_t(kx), std::uint16_t(ky), std::uint16_t(s.lo.k[2] + z)}}))
+            occ[z >> 6] |= bitAt(z);
       }
 
       // Dynamic programming step: the line to a voxel enters it from the neighbour one step closer
@@ -1034,9 +1025,7 @@ void GridViewGain::collect(const Vec3& position, std::span<const double> yaws,
       };
       std::uint64_t mask = all_views, inside = 0;
       if (gated && rxy >= kGateRadius * kGateRadius) {
-        const double az = fastAtan2(rel[1][std::size_t(y)], rel[0][std::size_t(x)]);
-        const int b = int((az + std::numbers::pi) * (kGateBins / (2.0 * std::numbers::pi)));
-        const std::size_t bin = std::size_t(std::clamp(b, 0, kGateBins - 1));
+        const std::size_t bin = gateBin(x, y);
         mask &= s.gate[bin];
         inside = s.inside[bin];
       }

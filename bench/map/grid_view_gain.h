@@ -23,13 +23,11 @@
 // per column, image rows and range as bounds on z; centres within 1e-7 m of a bound get the exact
 // test), so the frustum costs a few operations per column and camera instead of one test per voxel;
 // tilted cameras get the exact test per voxel. The gain of a yaw is then the sum, per column, of
-// the visible voxels' values over the union of its cameras' intervals. Occupancy and per-voxel
-// gains are cached in 8^3 bricks (one per map block): the nodes of one planning step share most
-// voxels, and a brick is kept across map revisions until a scan changes its block. When the
-// workspace is at most 64 voxels tall the cache also keeps each voxel column's occupancy and
-// `worth` bits as two words, so a column's bits are two loads. A brick also
-// keeps a bit per voxel saying whether its cached value is 0 (under Bircher's gain every known
-// voxel): such voxels add nothing, so gain evaluation drops them from the candidates on bits, as
+// the visible voxels' values over the union of its cameras' intervals. Per-voxel gains are cached
+// in 8^3 bricks (one per map block), occupancy as bit words per voxel column of the workspace: the
+// nodes of one planning step share most voxels, and a brick is kept across map revisions until a
+// scan changes its block. The cache also keeps a bit per voxel saying whether its cached value is
+// 0 (under Bircher's gain every known voxel): such voxels add nothing, so gain evaluation drops them from the candidates on bits, as
 // it drops candidates every lattice path to which is blocked (hidden for sure), and a column with
 // no other candidate skips the frustum and the counting (its visibility is still decided, for the
 // voxels behind it). A column no free path enters at all (hidden all through) is not even read,
