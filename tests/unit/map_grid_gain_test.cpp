@@ -52,6 +52,12 @@ Bounds workspace() { return Bounds{Vec3(-6, -6, -2), Vec3(6, 6, 2)}; }
 
 const GridVisibility kExact = GridVisibility::exact();
 
+// Sorts voxel keys into the grid evaluator's visibleVoxels order (by packed key).
+void sortByKey(std::vector<VoxelKey>& keys) {
+  std::sort(keys.begin(), keys.end(),
+            [](const VoxelKey& x, const VoxelKey& y) { return x.packed() < y.packed(); });
+}
+
 class GridGainTest : public test::GainMapFixture {
  protected:
   // A wall at x = 2.2, a pillar at (-1.5, 1.5) and a slanted plate, scanned from two points so
@@ -83,8 +89,7 @@ TEST_F(GridGainTest, ExactModeSeesExactlyTheReferenceVoxelsThroughOcclusion) {
       fast.visibleVoxels(p, yaw, {}, a);
       reference.visibleVoxels(p, yaw, {}, b);
       ASSERT_GT(b.size(), 300u);
-      std::sort(b.begin(), b.end(),
-                [](const VoxelKey& x, const VoxelKey& y) { return x.packed() < y.packed(); });
+      sortByKey(b);
       EXPECT_EQ(a, b) << "position " << p.transpose() << " yaw " << yaw;
     }
 }
@@ -111,8 +116,7 @@ TEST_F(GridGainTest, ExactRaysThroughClutterSeeExactlyTheReferenceVoxels) {
       fast.visibleVoxels(p, yaw, {}, a);
       rays += GridViewGain::lastStats().rays;
       reference.visibleVoxels(p, yaw, {}, b);
-      std::sort(b.begin(), b.end(),
-                [](const VoxelKey& x, const VoxelKey& y) { return x.packed() < y.packed(); });
+      sortByKey(b);
       EXPECT_EQ(a, b) << "position " << p.transpose() << " yaw " << yaw;
     }
   EXPECT_GT(rays, 1000u) << "the exact rays were hardly exercised";
@@ -140,8 +144,7 @@ TEST_F(GridGainTest, ColumnsNoFreePathEntersAreSkippedWithTheReferenceVoxels) {
     EXPECT_GT(GridViewGain::lastStats().hidden_columns, 100u) << "position " << p.transpose();
     reference.visibleVoxels(p, 0.0, {}, b);
     ASSERT_GT(b.size(), 100u);
-    std::sort(b.begin(), b.end(),
-              [](const VoxelKey& x, const VoxelKey& y) { return x.packed() < y.packed(); });
+    sortByKey(b);
     EXPECT_EQ(a, b) << "position " << p.transpose();
     std::vector<double> g(yaws.size()), r(yaws.size());
     fast.evaluate(p, yaws, g, {});
@@ -167,8 +170,7 @@ TEST_F(GridGainTest, ColumnsNoViewNeedsAreSkippedWithTheReferenceVoxels) {
       unseen += GridViewGain::lastStats().unseen_columns;
       reference.visibleVoxels(p, yaw, {}, b);
       ASSERT_GT(b.size(), 100u);
-      std::sort(b.begin(), b.end(),
-                [](const VoxelKey& x, const VoxelKey& y) { return x.packed() < y.packed(); });
+      sortByKey(b);
       EXPECT_EQ(a, b) << "position " << p.transpose() << " yaw " << yaw;
       const double yaws[1] = {yaw};
       double g = 0.0, r = 0.0;
@@ -211,8 +213,7 @@ TEST_F(GridGainTest, ColumnsLongerThanOneWordSeeExactlyTheReferenceVoxels) {
       const auto [lo, hi] = std::minmax_element(
           b.begin(), b.end(), [](const VoxelKey& x, const VoxelKey& y) { return x.k[2] < y.k[2]; });
       span = std::max(span, hi->k[2] - lo->k[2]);
-      std::sort(b.begin(), b.end(),
-                [](const VoxelKey& x, const VoxelKey& y) { return x.packed() < y.packed(); });
+      sortByKey(b);
       EXPECT_EQ(a, b) << "position " << p.transpose() << " yaw " << yaw;
     }
   EXPECT_GT(span, 64) << "the columns fit in one word: the test would be vacuous";
@@ -259,8 +260,7 @@ TEST_F(GridGainTest, FrustumColumnIntervalsEqualTheReferenceExactly) {
         fast.visibleVoxels(p, yaw, options, a);
         reference.visibleVoxels(p, yaw, options, b);
         ASSERT_GT(b.size(), 100u);
-        std::sort(b.begin(), b.end(),
-                  [](const VoxelKey& x, const VoxelKey& y) { return x.packed() < y.packed(); });
+        sortByKey(b);
         EXPECT_EQ(a, b) << "position " << p.transpose() << " yaw " << yaw << " range " << range;
       }
       std::vector<double> g_fast(yaws.size()), g_ref(yaws.size());
