@@ -33,9 +33,13 @@ def write(path, info, config_path, root):
                       for s in cfg["test"])
     def stage(si, st):
         images = info.get("stage_images", [info["train_images"]] * len(cfg["stages"]))[si]
-        text = "%dx%d, %d steps of batch %d (%.1f epochs of %d images), lr %g, crop area %s" % (
-            st["size"][0], st["size"][1], st["steps"], st["batch"],
-            st["steps"] * st["batch"] / float(images), images, st["lr"], st["crop_area"])
+        # A config whose early stages list no images (a fine-tune resumed from an exported model)
+        # has no epochs to give for them.
+        epochs = ("%.1f epochs of %d images" % (st["steps"] * st["batch"] / float(images), images)
+                  if images else "no training images listed")
+        text = "%dx%d, %d steps of batch %d (%s), lr %g, crop area %s" % (
+            st["size"][0], st["size"][1], st["steps"], st["batch"], epochs, st["lr"],
+            st["crop_area"])
         if st.get("add_train"):
             text += ", adds the data of scene seeds %s" % ", ".join(
                 str(s["scene_seed"]) for s in st["add_train"])
