@@ -719,9 +719,10 @@ void GridViewGain::collect(const Vec3& position, std::span<const double> yaws,
   const int w_o = oz >> 6;
 
   // Columns no view can see a voxel of (by the azimuth gate: beyond kGateRadius, in a bin no
-  // view's wedge reaches) hold no candidates; the pass needs them only where they lie in the key
-  // box of a column that may hold one. Per quadrant q (x side qx, y side qy) and a = |dx|:
-  // stair[q][a] = the largest |dy| of a column in q with |dx| >= a that some view may see (-1:
+  // view's wedge reaches), and columns with no voxel in range and workspace that may be worth
+  // something, hold no candidates; the pass needs them only where they lie in the key box of a
+  // column that may hold one. Per quadrant q (x side qx, y side qy) and a = |dx|:
+  // stair[q][a] = the largest |dy| of a column in q with |dx| >= a that may hold one (-1:
   // none). A column (a, b) is needed only if b <= stair[q][a] for a quadrant it lies in (a
   // column on an axis lies in two); the others are neither read nor looked at.
   // The azimuth-gate bin of column (x, y) (for columns at least kGateRadius from the body).
@@ -734,8 +735,43 @@ void GridViewGain::collect(const Vec3& position, std::span<const double> yaws,
   const int stair_n = std::max(s.nx, s.ny) + 1;
   if (staircase) {
     s.stair.assign(std::size_t(4 * stair_n), -1);
+    // Whether column (x, y) may hold a candidate: inside the workspace, some voxel in range at a
+    // candidate height, and (skip_zero) one whose cached value is not known to be 0 (a superset:
+    // the heights are widened by a voxel, a column without bricks counts as holding one).
+    const double zc0 = zc[0], pz = position.z();
+    auto mayHold = [&](int x, int y, double rxy) {
+      if (!in_ws[0][std::size_t(x)] || !in_ws[1][std::size_t(y)] || rxy > reach2) return false;
+      if (!skip_zero) return true;
+      const double h = std::sqrt(reach2 - rxy);
+      const int z0 = std::max({0, ws_lo, int(std::floor((pz - h - zc0) * inv_res)) - 1});
+      const int z1 = std::min({s.nz - 1, ws_hi, int(std::ceil((pz + h - zc0) * inv_res)) + 1});
+      if (z0 > z1) return false;
+      const int kx = s.lo.k[0] + x, ky = s.lo.k[1] + y;
+      const std::size_t fp = (std::size_t((kx >> kBrickShift) - fp_x0) * fp_ny +
+                              std::size_t((ky >> kBrickShift) - fp_y0)) *
+                             n_bz;
+      for (int kz = s.lo.k[2] + z0; kz <= ((s.lo.k[2] + z1) | (kBrickSide - 1)); kz += kBrickSide) {
+        const std::size_t i = fp + std::size_t((kz >> kBrickShift) - brick_z0);
+        if (!s.footprint_has[i]) {
+          s.footprint_brick[i] = brickAt(kx, ky, kz);
+          s.footprint_has[i] = 1;
+        }
+        if (!s.footprint_brick[i]) return true;
+      }
+      const std::size_t first = cache.columnAt(kx, ky);
+      const int cw = cache.column_words;
+      for (int w = z0 >> 6; w <= (z1 >> 6); ++w) {
+        const int g = grid_shift + 64 * w, gw = g >> 6, off = g & 63;
+        Word v_w = cache.column_worth[first + std::size_t(gw)] >> off;
+        if (off && gw + 1 < cw)
+          v_w |= cache.column_worth[first + std::size_t(gw) + 1] << (64 - off);
+        if (v_w & rangeWord(z0, z1, w) & ws_z[std::size_t(w)]) return true;
+      }
+      return false;
+    };
     auto seen = [&](int x, int y, double rxy) {
-      return rxy < kGateRadius * kGateRadius || (s.gate[gateBin(x, y)] & all_views) != 0;
+      return (rxy < kGateRadius * kGateRadius || (s.gate[gateBin(x, y)] & all_views) != 0) &&
+             mayHold(x, y, rxy);
     };
     for (int q = 0; q < 4; ++q) {
       const int sx = (q & 1) ? -1 : 1, sy = (q & 2) ? -1 : 1;

@@ -27,13 +27,15 @@
 // in 8^3 bricks (one per map block), occupancy as bit words per voxel column of the workspace: the
 // nodes of one planning step share most voxels, and a brick is kept across map revisions until a
 // scan changes its block. The cache also keeps a bit per voxel saying whether its cached value is
-// 0 (under Bircher's gain every known voxel): such voxels add nothing, so gain evaluation drops them from the candidates on bits, as
-// it drops candidates every lattice path to which is blocked (hidden for sure), and a column with
-// no other candidate skips the frustum and the counting (its visibility is still decided, for the
-// voxels behind it). A column no free path enters at all (hidden all through) is not even read,
-// nor is a column that no view can see into (by the azimuth gate) and that lies in the key box of
-// no column some view may see into (for one yaw of the M3 rig: about the back quarter beyond a
-// few metres).
+// 0 (under Bircher's gain every known voxel): such voxels add nothing, so gain evaluation drops
+// them from the candidates on bits, as it drops candidates every lattice path to which is blocked
+// (hidden for sure), and a column with no other candidate skips the frustum and the counting (its
+// visibility is still decided, for the voxels behind it). A column no free path enters at all
+// (hidden all through) is not even read, nor is a column that may hold no candidate (no view can
+// see into it by the azimuth gate, or it holds no voxel in range and workspace whose cached value
+// may be non-zero) and that lies in the key box of no column that may hold one (for one yaw of the
+// M3 rig: about the back quarter beyond a few metres; under Bircher's gain also known space beyond
+// the unknown).
 //
 // Approximations: lines start at the body position rather than at each camera (the rig's cameras
 // sit centimetres from it). Voxels whose path fraction f is at or below 0.2 count as hidden, at or
@@ -99,7 +101,8 @@ struct GridViewGainStats {
   std::size_t pass = 0;    // voxels the visibility pass decided (candidates and the voxels around)
   std::size_t shares = 0;  // of them, with some but not every lattice path free (share computed)
   std::size_t hidden_columns = 0;  // voxels of columns no free path enters (not read at all)
-  std::size_t unseen_columns = 0;  // columns no candidate needs, by azimuth (not read at all)
+  std::size_t unseen_columns = 0;  // columns no candidate needs (by azimuth, or holding nothing
+                                   // worth counting; not read at all)
 
   GridViewGainStats& operator+=(const GridViewGainStats& o) {
     cells += o.cells, in_view += o.in_view, rays += o.rays, visible += o.visible;

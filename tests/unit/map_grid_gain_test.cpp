@@ -181,6 +181,37 @@ TEST_F(GridGainTest, ColumnsNoViewNeedsAreSkippedWithTheReferenceVoxels) {
   EXPECT_GT(unseen, 100u) << "the skip was hardly exercised";
 }
 
+// Under Bircher's gain known voxels are worth 0: once valued, a column holding only such voxels
+// (or none in range) is not read unless it lies in the key box of a column that may hold a
+// candidate. The gains stay the reference's. All 8 yaws are evaluated, so the azimuth gate skips
+// nothing and every skipped column is this rule's.
+TEST_F(GridGainTest, ColumnsWithNothingWorthCountingAreSkippedWithTheReferenceGains) {
+  // Known space: the slab 0.3 < x < 5.8 (a wall at its end, past which lies only the workspace's
+  // edge), scanned from a grid of origins; unknown space on the other side.
+  std::vector<Eigen::Vector3f> far;
+  for (int iy = -80; iy <= 80; ++iy)
+    for (int iz = -24; iz <= 24; ++iz) far.emplace_back(5.8f, 0.1f * iy, 0.1f * iz);
+  for (double z : {-1.6, -0.8, 0.0, 0.8, 1.6})
+    for (double y : {-5.0, -3.0, -1.0, 1.0, 3.0, 5.0}) insert(Vec3(0.3, y, z), far);
+  const Rig rig = test::rig3(0.0, kRange);
+  const GridViewGain fast(map_, rig, bircher_, workspace(), 0.0, kExact);
+  const ReferenceViewGain reference(map_, rig, bircher_, workspace());
+  const std::vector<double> yaws = yawSet(8);
+  std::size_t skipped = 0;
+  for (const Vec3& p : {Vec3(2.53, 0.27, 0.31), Vec3(2.9, -1.0, 0.0), Vec3(3.3, 0.4, -0.5)}) {
+    std::vector<double> g(yaws.size()), warm(yaws.size()), r(yaws.size());
+    fast.evaluate(p, yaws, warm, {});  // values the voxels: the known ones become 0
+    fast.evaluate(p, yaws, g, {});
+    skipped += GridViewGain::lastStats().unseen_columns;
+    reference.evaluate(p, yaws, r, {});
+    for (std::size_t i = 0; i < yaws.size(); ++i) {
+      EXPECT_EQ(g[i], r[i]) << "position " << p.transpose() << " yaw " << yaws[i];
+      EXPECT_EQ(warm[i], r[i]) << "position " << p.transpose() << " yaw " << yaws[i];
+    }
+  }
+  EXPECT_GT(skipped, 50u) << "the skip was hardly exercised";
+}
+
 TEST_F(GridGainTest, ColumnsLongerThanOneWordSeeExactlyTheReferenceVoxels) {
   std::vector<Eigen::Vector3f> endpoints;
   for (int i = 0; i < 14; ++i)
