@@ -165,9 +165,9 @@ void printWork(const GridViewGainStats& w) {
     std::printf(
         "  per gain call: %zu voxels in range, %zu in view, %zu exact rays, %zu counted, %zu "
         "newly valued, %zu bricks read; visibility pass %zu voxels, %zu with a share of free "
-        "paths, %zu in columns no free path enters; %zu columns no view needs\n",
+        "paths, %zu in columns no free path enters; %zu columns no candidate needs\n",
         w.cells, w.in_view, w.rays, w.visible, w.valued, w.bricks_filled, w.pass, w.shares,
-        w.hidden_columns, w.unseen_columns);
+        w.hidden_columns, w.unneeded_columns);
 }
 
 void print(const char* what, double range, const PlanTimes& t) {

@@ -226,8 +226,7 @@ struct GridViewGain::Scratch {
   std::vector<float> own_fraction;
   // One column's words: candidates, those some yaw sees, those whose value may not be 0.
   std::vector<Word> own_any, own_all, neutral_any, neutral_all, cand, cand_view, worth;
-  std::vector<double> prefix;         // one column's running sums
-  std::vector<Brick*> column_bricks;  // per brick along z: the current column's (null: not cached)
+  std::vector<double> prefix;  // one column's running sums
   std::vector<float> neutral_fraction;
   std::vector<int> stair;               // per quadrant and |dx|: see collect()
   std::vector<Brick*> footprint_brick;  // per brick footprint and brick along z: see collect()
@@ -698,7 +697,6 @@ void GridViewGain::collect(const Vec3& position, std::span<const double> yaws,
   // brick table whenever there is one).
   const int grid_shift = s.lo.k[2] - cache.base[2];
   const std::size_t n_bz = std::size_t((hi.k[2] >> kBrickShift) - brick_z0 + 1);
-  s.column_bricks.assign(n_bz, nullptr);
   // The bricks of every brick footprint (8 x 8 columns) of the local grid, per brick along z, each
   // looked up once per call (footprint_has) when a column of the footprint first needs it.
   const int fp_x0 = s.lo.k[0] >> kBrickShift, fp_y0 = s.lo.k[1] >> kBrickShift;
@@ -706,6 +704,37 @@ void GridViewGain::collect(const Vec3& position, std::span<const double> yaws,
   const std::size_t fp_n = std::size_t((hi.k[0] >> kBrickShift) - fp_x0 + 1) * fp_ny * n_bz;
   s.footprint_brick.assign(fp_n, nullptr);
   s.footprint_has.assign(fp_n, 0);
+  // The bricks of key column (kx, ky) (its footprint's, indexed by brick along z from brick_z0),
+  // those covering local heights [z0, z1] looked up; `all` says whether each of them is cached.
+  struct ColumnBricks {
+    Brick** brick;
+    bool all;
+  };
+  auto columnBricks = [&](int kx, int ky, int z0, int z1) {
+    const std::size_t fp = (std::size_t((kx >> kBrickShift) - fp_x0) * fp_ny +
+                            std::size_t((ky >> kBrickShift) - fp_y0)) *
+                           n_bz;
+    Brick** brick = s.footprint_brick.data() + fp;
+    std::uint8_t* has = s.footprint_has.data() + fp;
+    bool all = true;
+    for (int kz = s.lo.k[2] + z0; kz <= ((s.lo.k[2] + z1) | (kBrickSide - 1)); kz += kBrickSide) {
+      const std::size_t i = std::size_t((kz >> kBrickShift) - brick_z0);
+      if (!has[i]) {  // a brick footprint's columns share its bricks
+        brick[i] = brickAt(kx, ky, kz);
+        has[i] = 1;
+      }
+      all = all && brick[i];
+    }
+    return ColumnBricks{brick, all};
+  };
+  // Word w of the local grid's heights (bit z - 64 w) of a column's cache words (column_occ or
+  // column_worth, the column's first word at `first`).
+  auto gridWord = [&](const std::vector<Word>& bits, std::size_t first, int w) {
+    const int g = grid_shift + 64 * w, gw = g >> 6, off = g & 63;
+    Word v = bits[first + std::size_t(gw)] >> off;
+    if (off && gw + 1 < cache.column_words) v |= bits[first + std::size_t(gw) + 1] << (64 - off);
+    return v;
+  };
   // Candidate heights: centre inside the workspace and on the sample lattice.
   std::vector<Word> ws_z(std::size_t(words), 0);
   for (int z = 0; z < s.nz; ++z)
@@ -735,43 +764,27 @@ void GridViewGain::collect(const Vec3& position, std::span<const double> yaws,
   const int stair_n = std::max(s.nx, s.ny) + 1;
   if (staircase) {
     s.stair.assign(std::size_t(4 * stair_n), -1);
-    // Whether column (x, y) may hold a candidate: inside the workspace, some voxel in range at a
-    // candidate height, and (skip_zero) one whose cached value is not known to be 0 (a superset:
-    // the heights are widened by a voxel, a column without bricks counts as holding one).
+    // Whether column (x, y) may hold a candidate: inside the workspace, some view may see into it
+    // (the gate), some voxel in range at a candidate height, and (skip_zero) one whose cached value
+    // is not known to be 0 (a superset: the heights are widened by a voxel, a column without
+    // bricks counts as holding one).
     const double zc0 = zc[0], pz = position.z();
     auto mayHold = [&](int x, int y, double rxy) {
       if (!in_ws[0][std::size_t(x)] || !in_ws[1][std::size_t(y)] || rxy > reach2) return false;
+      if (rxy >= kGateRadius * kGateRadius && (s.gate[gateBin(x, y)] & all_views) == 0)
+        return false;
       if (!skip_zero) return true;
       const double h = std::sqrt(reach2 - rxy);
       const int z0 = std::max({0, ws_lo, int(std::floor((pz - h - zc0) * inv_res)) - 1});
       const int z1 = std::min({s.nz - 1, ws_hi, int(std::ceil((pz + h - zc0) * inv_res)) + 1});
       if (z0 > z1) return false;
       const int kx = s.lo.k[0] + x, ky = s.lo.k[1] + y;
-      const std::size_t fp = (std::size_t((kx >> kBrickShift) - fp_x0) * fp_ny +
-                              std::size_t((ky >> kBrickShift) - fp_y0)) *
-                             n_bz;
-      for (int kz = s.lo.k[2] + z0; kz <= ((s.lo.k[2] + z1) | (kBrickSide - 1)); kz += kBrickSide) {
-        const std::size_t i = fp + std::size_t((kz >> kBrickShift) - brick_z0);
-        if (!s.footprint_has[i]) {
-          s.footprint_brick[i] = brickAt(kx, ky, kz);
-          s.footprint_has[i] = 1;
-        }
-        if (!s.footprint_brick[i]) return true;
-      }
+      if (!columnBricks(kx, ky, z0, z1).all) return true;
       const std::size_t first = cache.columnAt(kx, ky);
-      const int cw = cache.column_words;
-      for (int w = z0 >> 6; w <= (z1 >> 6); ++w) {
-        const int g = grid_shift + 64 * w, gw = g >> 6, off = g & 63;
-        Word v_w = cache.column_worth[first + std::size_t(gw)] >> off;
-        if (off && gw + 1 < cw)
-          v_w |= cache.column_worth[first + std::size_t(gw) + 1] << (64 - off);
-        if (v_w & rangeWord(z0, z1, w) & ws_z[std::size_t(w)]) return true;
-      }
+      for (int w = z0 >> 6; w <= (z1 >> 6); ++w)
+        if (gridWord(cache.column_worth, first, w) & rangeWord(z0, z1, w) & ws_z[std::size_t(w)])
+          return true;
       return false;
-    };
-    auto seen = [&](int x, int y, double rxy) {
-      return (rxy < kGateRadius * kGateRadius || (s.gate[gateBin(x, y)] & all_views) != 0) &&
-             mayHold(x, y, rxy);
     };
     for (int q = 0; q < 4; ++q) {
       const int sx = (q & 1) ? -1 : 1, sy = (q & 2) ? -1 : 1;
@@ -783,7 +796,7 @@ void GridViewGain::collect(const Vec3& position, std::span<const double> yaws,
         for (int b = b_max; b > m && rx2 <= pass2; --b) {
           const int y = o[1] + sy * b;
           const double rxy = rx2 + rel[1][std::size_t(y)] * rel[1][std::size_t(y)];
-          if (rxy <= pass2 && seen(x, y, rxy)) {
+          if (rxy <= pass2 && mayHold(x, y, rxy)) {
             m = b;
             break;
           }
@@ -802,7 +815,7 @@ void GridViewGain::collect(const Vec3& position, std::span<const double> yaws,
   // The pass's counters, kept locally (GridViewGainStats holds size_t, the same type as Word: its
   // fields could alias the column words, so every update would make the words be read again).
   std::size_t n_cells = 0, n_in_view = 0, n_visible = 0, n_pass = 0, n_shares = 0, n_hidden = 0,
-              n_unseen = 0;
+              n_unneeded = 0;
   for (int x : order[0]) {
     const int dx = std::abs(x - o[0]);
     const double rx2 = rel[0][std::size_t(x)] * rel[0][std::size_t(x)];
@@ -812,7 +825,7 @@ void GridViewGain::collect(const Vec3& position, std::span<const double> yaws,
       const double rxy = rx2 + rel[1][std::size_t(y)] * rel[1][std::size_t(y)];
       if (rxy > pass2) continue;
       if (staircase && !needed(x, y, dx, dy)) {
-        ++n_unseen;
+        ++n_unneeded;
         continue;
       }
       const std::size_t col = std::size_t(x) * std::size_t(s.ny) + std::size_t(y);
@@ -875,37 +888,14 @@ void GridViewGain::collect(const Vec3& position, std::span<const double> yaws,
       // words, or from the map where there are no bricks (no brick table).
       const int kx = s.lo.k[0] + x, ky = s.lo.k[1] + y;
       const int brick_column = brickColumn(kx, ky);
-      const std::size_t fp = (std::size_t((kx >> kBrickShift) - fp_x0) * fp_ny +
-                              std::size_t((ky >> kBrickShift) - fp_y0)) *
-                             n_bz;
-      Brick** footprint_brick = s.footprint_brick.data() + fp;
-      std::uint8_t* footprint_has = s.footprint_has.data() + fp;
-      bool bricked = true;
-      for (int kz = s.lo.k[2] + zl; kz <= ((s.lo.k[2] + zh) | (kBrickSide - 1)); kz += kBrickSide) {
-        const std::size_t i = std::size_t((kz >> kBrickShift) - brick_z0);
-        if (!footprint_has[i]) {  // a brick footprint's columns share its bricks
-          footprint_brick[i] = brickAt(kx, ky, kz);
-          footprint_has[i] = 1;
-        }
-        s.column_bricks[i] = footprint_brick[i];
-        bricked = bricked && footprint_brick[i];
-      }
+      const ColumnBricks bricks = columnBricks(kx, ky, zl, zh);
       Word* occ = s.occ_mask.data() + col * std::size_t(words);
-      if (bricked) {
+      if (bricks.all) {
         const std::size_t first = cache.columnAt(kx, ky);
-        const int cw = cache.column_words;
         for (int w = 0; w < words; ++w) {
-          // Local bit z is bit z + grid_shift of the column words.
-          const int g = grid_shift + 64 * w, gw = g >> 6, off = g & 63;
-          Word o_w = cache.column_occ[first + std::size_t(gw)] >> off;
-          Word v_w = cache.column_worth[first + std::size_t(gw)] >> off;
-          if (off && gw + 1 < cw) {
-            o_w |= cache.column_occ[first + std::size_t(gw) + 1] << (64 - off);
-            v_w |= cache.column_worth[first + std::size_t(gw) + 1] << (64 - off);
-          }
           const Word range = rangeWord(zl, zh, w);
-          occ[w] = o_w & range;
-          worth[w] = v_w & range;
+          occ[w] = gridWord(cache.column_occ, first, w) & range;
+          worth[w] = gridWord(cache.column_worth, first, w) & range;
         }
       } else {
         for (int w = 0; w < words; ++w) {
@@ -1179,7 +1169,7 @@ void GridViewGain::collect(const Vec3& position, std::span<const double> yaws,
       };
       auto cached = [&](int z) {
         const int kz = s.lo.k[2] + z;
-        Brick* b = s.column_bricks[std::size_t((kz >> kBrickShift) - brick_z0)];
+        Brick* b = bricks.brick[std::size_t((kz >> kBrickShift) - brick_z0)];
         const int at = (brick_column << kBrickShift) + (kz & (kBrickSide - 1));
         return Cached{b, at,
                       b ? b->value[std::size_t(at)] : std::numeric_limits<float>::quiet_NaN()};
@@ -1239,7 +1229,7 @@ void GridViewGain::collect(const Vec3& position, std::span<const double> yaws,
   st.pass += n_pass;
   st.shares += n_shares;
   st.hidden_columns += n_hidden;
-  st.unseen_columns += n_unseen;
+  st.unneeded_columns += n_unneeded;
 }
 
 void GridViewGain::valuePending(Scratch& s) const {

@@ -100,21 +100,21 @@ struct GridViewGainStats {
   std::size_t bricks_filled = 0;
   std::size_t pass = 0;    // voxels the visibility pass decided (candidates and the voxels around)
   std::size_t shares = 0;  // of them, with some but not every lattice path free (share computed)
-  std::size_t hidden_columns = 0;  // voxels of columns no free path enters (not read at all)
-  std::size_t unseen_columns = 0;  // columns no candidate needs (by azimuth, or holding nothing
-                                   // worth counting; not read at all)
+  std::size_t hidden_columns = 0;    // voxels of columns no free path enters (not read at all)
+  std::size_t unneeded_columns = 0;  // columns no candidate needs (by azimuth, or holding nothing
+                                     // worth counting; not read at all)
 
   GridViewGainStats& operator+=(const GridViewGainStats& o) {
     cells += o.cells, in_view += o.in_view, rays += o.rays, visible += o.visible;
     valued += o.valued, bricks_filled += o.bricks_filled, pass += o.pass, shares += o.shares;
-    hidden_columns += o.hidden_columns, unseen_columns += o.unseen_columns;
+    hidden_columns += o.hidden_columns, unneeded_columns += o.unneeded_columns;
     return *this;
   }
   // Each counter divided by `calls` (at least 1): the average per call.
   GridViewGainStats perCall(std::size_t calls) const {
     const std::size_t c = calls ? calls : 1;
     return {cells / c,         in_view / c, rays / c,   visible / c,        valued / c,
-            bricks_filled / c, pass / c,    shares / c, hidden_columns / c, unseen_columns / c};
+            bricks_filled / c, pass / c,    shares / c, hidden_columns / c, unneeded_columns / c};
   }
 };
 

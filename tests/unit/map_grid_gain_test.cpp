@@ -156,7 +156,7 @@ TEST_F(GridGainTest, ColumnsNoFreePathEntersAreSkippedWithTheReferenceVoxels) {
 
 // Level cameras leave azimuths no view reaches (front, left, right: the back and the gaps
 // between them): the pass skips the columns there that no seen column's key box holds
-// (unseen_columns), and the voxels seen and the gains stay the reference's.
+// (unneeded_columns), and the voxels seen and the gains stay the reference's.
 TEST_F(GridGainTest, ColumnsNoViewNeedsAreSkippedWithTheReferenceVoxels) {
   buildScene();
   const Rig rig = test::rig3(0.0, kRange);
@@ -167,7 +167,7 @@ TEST_F(GridGainTest, ColumnsNoViewNeedsAreSkippedWithTheReferenceVoxels) {
     for (double yaw : {0.0, 0.7, -2.4, 3.0, std::numbers::pi / 4}) {
       std::vector<VoxelKey> a, b;
       fast.visibleVoxels(p, yaw, {}, a);
-      unseen += GridViewGain::lastStats().unseen_columns;
+      unseen += GridViewGain::lastStats().unneeded_columns;
       reference.visibleVoxels(p, yaw, {}, b);
       ASSERT_GT(b.size(), 100u);
       sortByKey(b);
@@ -202,7 +202,7 @@ TEST_F(GridGainTest, ColumnsWithNothingWorthCountingAreSkippedWithTheReferenceGa
     std::vector<double> g(yaws.size()), warm(yaws.size()), r(yaws.size());
     fast.evaluate(p, yaws, warm, {});  // values the voxels: the known ones become 0
     fast.evaluate(p, yaws, g, {});
-    skipped += GridViewGain::lastStats().unseen_columns;
+    skipped += GridViewGain::lastStats().unneeded_columns;
     reference.evaluate(p, yaws, r, {});
     for (std::size_t i = 0; i < yaws.size(); ++i) {
       EXPECT_EQ(g[i], r[i]) << "position " << p.transpose() << " yaw " << yaws[i];
