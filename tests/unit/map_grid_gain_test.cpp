@@ -52,10 +52,15 @@ Bounds workspace() { return Bounds{Vec3(-6, -6, -2), Vec3(6, 6, 2)}; }
 
 const GridVisibility kExact = GridVisibility::exact();
 
-// Sorts voxel keys into the grid evaluator's visibleVoxels order (by packed key).
-void sortByKey(std::vector<VoxelKey>& keys) {
+// The reference's visible voxels at (p, yaw) in the grid evaluator's visibleVoxels order (by
+// packed key).
+std::vector<VoxelKey> referenceVoxels(const ReferenceViewGain& reference, const Vec3& p, double yaw,
+                                      const ViewGainOptions& options = {}) {
+  std::vector<VoxelKey> keys;
+  reference.visibleVoxels(p, yaw, options, keys);
   std::sort(keys.begin(), keys.end(),
             [](const VoxelKey& x, const VoxelKey& y) { return x.packed() < y.packed(); });
+  return keys;
 }
 
 class GridGainTest : public test::GainMapFixture {
@@ -85,11 +90,10 @@ TEST_F(GridGainTest, ExactModeSeesExactlyTheReferenceVoxelsThroughOcclusion) {
   const ReferenceViewGain reference(map_, rig, bircher_, workspace());
   for (const Vec3& p : positions())
     for (double yaw : {0.0, 0.7, -2.4, 3.0}) {
-      std::vector<VoxelKey> a, b;
+      std::vector<VoxelKey> a;
       fast.visibleVoxels(p, yaw, {}, a);
-      reference.visibleVoxels(p, yaw, {}, b);
+      const std::vector<VoxelKey> b = referenceVoxels(reference, p, yaw);
       ASSERT_GT(b.size(), 300u);
-      sortByKey(b);
       EXPECT_EQ(a, b) << "position " << p.transpose() << " yaw " << yaw;
     }
 }
@@ -112,20 +116,15 @@ TEST_F(GridGainTest, ExactRaysThroughClutterSeeExactlyTheReferenceVoxels) {
   for (const Vec3& p : {Vec3(0.0, 0.0, 0.0), Vec3(0.2, 0.2, 0.2), Vec3(0.4, -0.2, 0.0),
                         Vec3(-0.8, 0.4, 0.37), Vec3(0.61, -1.13, -0.29)})
     for (double yaw : {0.0, std::numbers::pi / 2, 0.7, -2.4, 3.0}) {
-      std::vector<VoxelKey> a, b;
+      std::vector<VoxelKey> a;
       fast.visibleVoxels(p, yaw, {}, a);
       rays += GridViewGain::lastStats().rays;
-      reference.visibleVoxels(p, yaw, {}, b);
-      sortByKey(b);
+      const std::vector<VoxelKey> b = referenceVoxels(reference, p, yaw);
       EXPECT_EQ(a, b) << "position " << p.transpose() << " yaw " << yaw;
     }
   EXPECT_GT(rays, 1000u) << "the exact rays were hardly exercised";
 }
 
-// The pass keeps a column's visibility as bits, 64 voxels to a word. A tall workspace and a long
-// range make columns of more than 64 voxels, with plates above and below the viewpoints, so that
-// the upward and downward passes carry across words; exact mode must still see exactly the
-// reference's voxels.
 // Columns behind a wall as tall as the workspace are hidden all through: the pass skips them
 // without reading them (hidden_columns), and the voxels seen and the gains stay the reference's.
 TEST_F(GridGainTest, ColumnsNoFreePathEntersAreSkippedWithTheReferenceVoxels) {
@@ -139,12 +138,11 @@ TEST_F(GridGainTest, ColumnsNoFreePathEntersAreSkippedWithTheReferenceVoxels) {
   const ReferenceViewGain reference(map_, rig, bircher_, workspace());
   const std::vector<double> yaws = yawSet(8);
   for (const Vec3& p : {Vec3(0.13, 0.27, 0.31), Vec3(0.9, -0.4, -0.2)}) {
-    std::vector<VoxelKey> a, b;
+    std::vector<VoxelKey> a;
     fast.visibleVoxels(p, 0.0, {}, a);
     EXPECT_GT(GridViewGain::lastStats().hidden_columns, 100u) << "position " << p.transpose();
-    reference.visibleVoxels(p, 0.0, {}, b);
+    const std::vector<VoxelKey> b = referenceVoxels(reference, p, 0.0);
     ASSERT_GT(b.size(), 100u);
-    sortByKey(b);
     EXPECT_EQ(a, b) << "position " << p.transpose();
     std::vector<double> g(yaws.size()), r(yaws.size());
     fast.evaluate(p, yaws, g, {});
@@ -162,15 +160,14 @@ TEST_F(GridGainTest, ColumnsNoViewNeedsAreSkippedWithTheReferenceVoxels) {
   const Rig rig = test::rig3(0.0, kRange);
   const GridViewGain fast(map_, rig, bircher_, workspace(), 0.0, kExact);
   const ReferenceViewGain reference(map_, rig, bircher_, workspace());
-  std::size_t unseen = 0;
+  std::size_t skipped = 0;
   for (const Vec3& p : positions())
     for (double yaw : {0.0, 0.7, -2.4, 3.0, std::numbers::pi / 4}) {
-      std::vector<VoxelKey> a, b;
+      std::vector<VoxelKey> a;
       fast.visibleVoxels(p, yaw, {}, a);
-      unseen += GridViewGain::lastStats().unneeded_columns;
-      reference.visibleVoxels(p, yaw, {}, b);
+      skipped += GridViewGain::lastStats().unneeded_columns;
+      const std::vector<VoxelKey> b = referenceVoxels(reference, p, yaw);
       ASSERT_GT(b.size(), 100u);
-      sortByKey(b);
       EXPECT_EQ(a, b) << "position " << p.transpose() << " yaw " << yaw;
       const double yaws[1] = {yaw};
       double g = 0.0, r = 0.0;
@@ -178,7 +175,7 @@ TEST_F(GridGainTest, ColumnsNoViewNeedsAreSkippedWithTheReferenceVoxels) {
       reference.evaluate(p, yaws, std::span<double>(&r, 1), {});
       EXPECT_EQ(g, r) << "position " << p.transpose() << " yaw " << yaw;  // Bircher: integers
     }
-  EXPECT_GT(unseen, 100u) << "the skip was hardly exercised";
+  EXPECT_GT(skipped, 100u) << "the skip was hardly exercised";
 }
 
 // Under Bircher's gain known voxels are worth 0: once valued, a column holding only such voxels
@@ -212,6 +209,10 @@ TEST_F(GridGainTest, ColumnsWithNothingWorthCountingAreSkippedWithTheReferenceGa
   EXPECT_GT(skipped, 50u) << "the skip was hardly exercised";
 }
 
+// The pass keeps a column's visibility as bits, 64 voxels to a word. A tall workspace and a long
+// range make columns of more than 64 voxels, with plates above and below the viewpoints, so that
+// the upward and downward passes carry across words; exact mode must still see exactly the
+// reference's voxels.
 TEST_F(GridGainTest, ColumnsLongerThanOneWordSeeExactlyTheReferenceVoxels) {
   std::vector<Eigen::Vector3f> endpoints;
   for (int i = 0; i < 14; ++i)
@@ -237,14 +238,13 @@ TEST_F(GridGainTest, ColumnsLongerThanOneWordSeeExactlyTheReferenceVoxels) {
   for (const Vec3& p :
        {Vec3(0.13, 0.27, 0.31), Vec3(-0.5, -1.0, -8.2), Vec3(0.7, 0.2, 6.5), Vec3(0.2, -0.3, 12.2)})
     for (double yaw : {0.0, 2.1, -2.4}) {
-      std::vector<VoxelKey> a, b;
+      std::vector<VoxelKey> a;
       fast.visibleVoxels(p, yaw, {}, a);
-      reference.visibleVoxels(p, yaw, {}, b);
+      const std::vector<VoxelKey> b = referenceVoxels(reference, p, yaw);
       ASSERT_GT(b.size(), 300u);
       const auto [lo, hi] = std::minmax_element(
           b.begin(), b.end(), [](const VoxelKey& x, const VoxelKey& y) { return x.k[2] < y.k[2]; });
       span = std::max(span, hi->k[2] - lo->k[2]);
-      sortByKey(b);
       EXPECT_EQ(a, b) << "position " << p.transpose() << " yaw " << yaw;
     }
   EXPECT_GT(span, 64) << "the columns fit in one word: the test would be vacuous";
@@ -287,11 +287,10 @@ TEST_F(GridGainTest, FrustumColumnIntervalsEqualTheReferenceExactly) {
     options.max_range = range;
     for (const Vec3& p : points) {
       for (double yaw : yaws) {
-        std::vector<VoxelKey> a, b;
+        std::vector<VoxelKey> a;
         fast.visibleVoxels(p, yaw, options, a);
-        reference.visibleVoxels(p, yaw, options, b);
+        const std::vector<VoxelKey> b = referenceVoxels(reference, p, yaw, options);
         ASSERT_GT(b.size(), 100u);
-        sortByKey(b);
         EXPECT_EQ(a, b) << "position " << p.transpose() << " yaw " << yaw << " range " << range;
       }
       std::vector<double> g_fast(yaws.size()), g_ref(yaws.size());
